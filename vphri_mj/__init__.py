@@ -1,0 +1,39 @@
+"""vphri_mj: collision safety of a UR3 with a virtual flexible joint, on MuJoCo.
+
+Reproduces and extends Diab, Fonte, Poisson, Novales, "PHRI Safety Control using a Virtual
+Flexible Joint Approach" (2020). See README.md and docs/paper-notes.md.
+"""
+
+from .render import configure_gl as _configure_gl
+
+_configure_gl()  # before mujoco is imported anywhere in this package
+
+from .assets import load_model, model_path, models_dir  # noqa: E402
+from .errors import ConfigError, NameLookupError, RenderError, SimulationError, VphriError  # noqa: E402
+from .joint import VirtualJoint, case_armature  # noqa: E402
+from .naming import JOINT_NAMES, object_id  # noqa: E402
+from .plant import Plant  # noqa: E402
+from .stiffness import ConstantStiffness, CustomStiffness, PaperStiffness, RigidJoint, StiffnessLaw  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "JOINT_NAMES",
+    "ConfigError",
+    "ConstantStiffness",
+    "CustomStiffness",
+    "NameLookupError",
+    "PaperStiffness",
+    "Plant",
+    "RenderError",
+    "RigidJoint",
+    "SimulationError",
+    "StiffnessLaw",
+    "VirtualJoint",
+    "VphriError",
+    "case_armature",
+    "load_model",
+    "model_path",
+    "models_dir",
+    "object_id",
+]

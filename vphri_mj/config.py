@@ -1,0 +1,268 @@
+"""Typed, frozen scenario configuration. Units are in brackets in each field's comment.
+
+A ``ScenarioConfig`` is everything a run needs; the same config gives the same numbers. Presets
+are TOML files (vphri_mj/presets/*.toml) loaded by ``vphri_mj.scenario_io`` into these classes.
+Every value is checked in ``__post_init__`` and a bad one raises ConfigError naming the field
+(dotted, as in the TOML file), the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+from .stiffness import D_HIGH, D_LOW, ConstantStiffness, CustomStiffness, PaperStiffness, RigidJoint, StiffnessLaw
+
+N_JOINTS = 6
+#: UR3 joint ranges [rad] (UR datasheet: +-360 deg on every joint).
+JOINT_RANGE = (-2 * math.pi, 2 * math.pi)
+#: UR3 joint speed limits [rad/s] (datasheet: 180 deg/s base, shoulder, elbow; 360 deg/s wrists).
+SPEED_LIMIT = (math.pi, math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)
+
+CASES = ("A", "B")
+LAWS = ("paper", "constant", "custom")
+CONTACT_MODELS = ("eq13", "native")
+MAPPINGS = ("abs", "paper")
+REACTIONS = ("freeze", "freeze-release", "none")
+ORDERS = (5, 6, 7)
+
+
+def _vec(where: str, value: Any, n: int = N_JOINTS, *, positive: bool = False, nonneg: bool = False,
+         bounds: tuple[float, float] | None = None) -> tuple[float, ...]:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = [value] * n
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}: expected {n} numbers, got {value!r}") from None
+    if arr.shape != (n,):
+        raise ConfigError(f"{where}: expected {n} numbers, got {len(np.atleast_1d(arr))}: {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{where}: values must be finite, got {arr.tolist()}")
+    if positive and np.any(arr <= 0):
+        raise ConfigError(f"{where}: values must be > 0, got {arr.tolist()}")
+    if nonneg and np.any(arr < 0):
+        raise ConfigError(f"{where}: values must be >= 0, got {arr.tolist()}")
+    if bounds is not None:
+        bad = [(i + 1, v) for i, v in enumerate(arr) if not bounds[0] <= v <= bounds[1]]
+        if bad:
+            raise ConfigError(f"{where}: joint {bad[0][0]} value {bad[0][1]} is outside the allowed range "
+                              f"[{bounds[0]:.4f}, {bounds[1]:.4f}]")
+    return tuple(float(v) for v in arr)
+
+
+def _num(where: str, value: Any, *, lo: float | None = None, hi: float | None = None,
+         lo_open: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        raise ConfigError(f"{where}: must be {'>' if lo_open else '>='} {lo}, got {value}")
+    if hi is not None and value > hi:
+        raise ConfigError(f"{where}: must be <= {hi}, got {value}")
+    return float(value)
+
+
+def _choice(where: str, value: Any, allowed: tuple) -> Any:
+    if value not in allowed:
+        raise ConfigError(f"{where}: must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class TrajectoryConfig:
+    """Joint-space polynomial time scaling from q0 at 0 s to qf at t_final (paper §5-6)."""
+
+    q0: tuple[float, ...]  # start [rad]
+    qf: tuple[float, ...]  # goal [rad]
+    t_final: float = 2.0  # T_f [s]
+    order: int = 6  # polynomial order: 5 (quintic), 6 (paper: + zero jerk at start), 7 (zero jerk both ends)
+
+    def __post_init__(self):
+        object.__setattr__(self, "q0", _vec("trajectory.q0", self.q0, bounds=JOINT_RANGE))
+        object.__setattr__(self, "qf", _vec("trajectory.qf", self.qf, bounds=JOINT_RANGE))
+        object.__setattr__(self, "t_final", _num("trajectory.t_final", self.t_final, lo=0.0, lo_open=True))
+        _choice("trajectory.order", self.order, ORDERS)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Inertia of the motors and where it sits."""
+
+    armature: tuple[float, ...] = (0.15, 0.15, 0.10, 0.03, 0.03, 0.03)  # motor reflected inertia [kg m^2]
+    link_armature: tuple[float, ...] = (0.0,) * 6  # case B: armature left on the joint [kg m^2]
+
+    def __post_init__(self):
+        object.__setattr__(self, "armature", _vec("robot.armature", self.armature, nonneg=True))
+        object.__setattr__(self, "link_armature", _vec("robot.link_armature", self.link_armature, nonneg=True))
+
+
+@dataclass(frozen=True)
+class JointConfig:
+    """The virtual flexible joint of case B (Eq. 9-11). Ignored in case A."""
+
+    law: str = "paper"  # "paper" (Eq. 11), "constant", or "custom" (Python only: set `custom`)
+    kmin: tuple[float, ...] = (0.001,) * 6  # Eq. 11 Kmin [Nm/rad]
+    kmax: tuple[float, ...] = (100.0,) * 6  # Eq. 11 Kmax [Nm/rad]
+    d_low: float = D_LOW  # Eq. 11 lower threshold [rad]
+    d_high: float = D_HIGH  # Eq. 11 upper threshold [rad]
+    k: tuple[float, ...] = (100.0,) * 6  # constant law stiffness [Nm/rad]
+    rotor_inertia: tuple[float, ...] | None = None  # B [kg m^2]; None: robot.armature
+    custom: StiffnessLaw | None = None  # a user law object (law = "custom"); not stored in TOML
+
+    def __post_init__(self):
+        _choice("joint.law", self.law, LAWS)
+        object.__setattr__(self, "kmin", _vec("joint.kmin", self.kmin, positive=True))
+        object.__setattr__(self, "kmax", _vec("joint.kmax", self.kmax, positive=True))
+        bad = [i + 1 for i in range(N_JOINTS) if self.kmin[i] > self.kmax[i]]
+        if bad:
+            j = bad[0]
+            raise ConfigError(f"joint.kmin: Kmin must be <= Kmax; joint {j} has kmin = {self.kmin[j - 1]} > "
+                              f"kmax = {self.kmax[j - 1]} [Nm/rad]")
+        object.__setattr__(self, "d_low", _num("joint.d_low", self.d_low, lo=0.0, lo_open=True))
+        object.__setattr__(self, "d_high", _num("joint.d_high", self.d_high, lo=0.0, lo_open=True))
+        if not self.d_low < self.d_high:
+            raise ConfigError(f"joint.d_high: thresholds must be ordered d_low < d_high, got d_low = {self.d_low}, "
+                              f"d_high = {self.d_high} [rad]")
+        object.__setattr__(self, "k", _vec("joint.k", self.k, positive=True))
+        if self.rotor_inertia is not None:
+            object.__setattr__(self, "rotor_inertia", _vec("joint.rotor_inertia", self.rotor_inertia, positive=True))
+        if self.law == "custom" and not isinstance(self.custom, StiffnessLaw):
+            raise ConfigError("joint.custom: law = 'custom' needs a StiffnessLaw object "
+                              f"(e.g. CustomStiffness(fn=...)), got {self.custom!r}")
+
+    def make_law(self) -> StiffnessLaw:
+        if self.law == "paper":
+            return PaperStiffness(kmin=self.kmin, kmax=self.kmax, d_low=self.d_low, d_high=self.d_high)
+        if self.law == "constant":
+            return ConstantStiffness(k=self.k)
+        return self.custom  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Feedforward (Eq. 14 at the desired state) plus PD. Case A: on the link; case B: on the rotor."""
+
+    kp: tuple[float, ...] = (800.0, 800.0, 400.0, 150.0, 150.0, 150.0)  # [Nm/rad]
+    kd: tuple[float, ...] = (40.0, 40.0, 20.0, 5.0, 5.0, 5.0)  # [Nm s/rad]
+    feedforward: bool = True  # add tau_hat (and B qdd_d in case B)
+
+    def __post_init__(self):
+        object.__setattr__(self, "kp", _vec("controller.kp", self.kp, nonneg=True))
+        object.__setattr__(self, "kd", _vec("controller.kd", self.kd, nonneg=True))
+        if not isinstance(self.feedforward, bool):
+            raise ConfigError(f"controller.feedforward: expected true or false, got {self.feedforward!r}")
+
+
+@dataclass(frozen=True)
+class WallConfig:
+    """The wall: a box, its pose and its contact law (Eq. 13 by default)."""
+
+    pos: tuple[float, float, float] = (0.0, -0.35, 0.25)  # centre in the world frame [m]
+    euler: tuple[float, float, float] = (0.0, 0.0, 0.0)  # xyz Euler angles [rad]
+    size: tuple[float, float, float] = (0.4, 0.05, 0.25)  # half extents [m]
+    contact_model: str = "eq13"  # "eq13": F = Ks x + D v at the contact points; "native": MuJoCo's soft contact
+    stiffness: float = 10000.0  # Ks [N/m]
+    damping: float = 0.0  # D [N s/m]
+    enabled: bool = True  # false: no wall at all (free motion)
+
+    def __post_init__(self):
+        object.__setattr__(self, "pos", _vec("wall.pos", self.pos, 3))
+        object.__setattr__(self, "euler", _vec("wall.euler", self.euler, 3))
+        object.__setattr__(self, "size", _vec("wall.size", self.size, 3, positive=True))
+        _choice("wall.contact_model", self.contact_model, CONTACT_MODELS)
+        object.__setattr__(self, "stiffness", _num("wall.stiffness", self.stiffness, lo=0.0, lo_open=True))
+        object.__setattr__(self, "damping", _num("wall.damping", self.damping, lo=0.0))
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"wall.enabled: expected true or false, got {self.enabled!r}")
+
+
+@dataclass(frozen=True)
+class DetectionConfig:
+    """The second estimator's trigger and the reaction (Eq. 15-19)."""
+
+    threshold: float = 0.2  # on g(tau_ext_est) (Eq. 17) [1]
+    mapping: str = "abs"  # "abs": g = |tau_ext| / tau_max; "paper": Eq. 18 literally, (tau + tau_max) / (2 tau_max)
+    reaction: str = "freeze"  # "freeze": t_i1 stops at the first detection for good (paper); "freeze-release"; "none"
+    release_hold: float = 0.2  # freeze-release: resume after the estimate stays below threshold this long [s]
+
+    def __post_init__(self):
+        object.__setattr__(self, "threshold", _num("detection.threshold", self.threshold, lo=0.0, hi=1.0,
+                                                   lo_open=True))
+        _choice("detection.mapping", self.mapping, MAPPINGS)
+        _choice("detection.reaction", self.reaction, REACTIONS)
+        object.__setattr__(self, "release_hold", _num("detection.release_hold", self.release_hold, lo=0.0))
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Joint encoders (paper §6). resolution = 0: ideal sensors (MuJoCo's q, qd, qacc)."""
+
+    resolution: float = 0.0  # encoder quantum [rad]; velocities and accelerations by differences
+
+    def __post_init__(self):
+        object.__setattr__(self, "resolution", _num("sensors.resolution", self.resolution, lo=0.0, hi=0.1))
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """One collision scenario: robot, trajectory, wall, case, controller, estimator, sensors."""
+
+    trajectory: TrajectoryConfig
+    name: str = "scenario"
+    description: str = ""
+    case: str = "B"  # "A": rigid joint, FF + PD; "B": the same plus the virtual flexible joint
+    duration: float = 2.0  # simulated time [s]
+    timestep: float = 0.001  # physics and control period [s]
+    model: str = "scene"  # bundled model name or MJCF path
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    joint: JointConfig = field(default_factory=JointConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    wall: WallConfig = field(default_factory=WallConfig)
+    detection: DetectionConfig = field(default_factory=DetectionConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+
+    def __post_init__(self):
+        _choice("case", self.case, CASES)
+        object.__setattr__(self, "duration", _num("duration", self.duration, lo=0.0, lo_open=True, hi=600.0))
+        object.__setattr__(self, "timestep", _num("timestep", self.timestep, lo=0.0, lo_open=True, hi=0.01))
+        if self.duration < self.timestep:
+            raise ConfigError(f"duration: must be at least one timestep ({self.timestep} s), got {self.duration}")
+        if not isinstance(self.name, str) or not isinstance(self.description, str):
+            raise ConfigError(f"name/description: expected strings, got {self.name!r}, {self.description!r}")
+
+    @property
+    def flexible(self) -> bool:
+        return self.case == "B"
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration / self.timestep))
+
+    def stiffness_law(self) -> StiffnessLaw:
+        return self.joint.make_law() if self.flexible else RigidJoint()
+
+    def rotor_inertia(self) -> tuple[float, ...]:
+        if self.joint.rotor_inertia is not None:
+            return self.joint.rotor_inertia
+        return tuple(max(a, 1e-6) for a in self.robot.armature)
+
+    def with_changes(self, **changes: Any) -> ScenarioConfig:
+        """A copy with top-level fields replaced (dataclasses.replace)."""
+        return replace(self, **changes)
+
+
+__all__ = [
+    "CustomStiffness",
+    "ControllerConfig",
+    "DetectionConfig",
+    "JointConfig",
+    "RobotConfig",
+    "ScenarioConfig",
+    "SensorConfig",
+    "TrajectoryConfig",
+    "WallConfig",
+]

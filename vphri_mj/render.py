@@ -1,0 +1,96 @@
+"""Offscreen rendering: GL backend selection and still frames.
+
+MuJoCo picks its GL backend from MUJOCO_GL when mujoco is imported. With no display and no
+MUJOCO_GL set we choose EGL (Mesa renders it on the CPU); OSMesa is the alternative. This module
+must therefore run ``configure_gl`` before the first ``import mujoco`` of the process; the
+package's __init__ does so.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+from .errors import RenderError
+
+log = logging.getLogger(__name__)
+
+#: Debian packages that provide each backend.
+_GL_PACKAGES = {
+    "egl": "libegl1 libegl-mesa0 libgl1-mesa-dri (and the Python package pyopengl)",
+    "osmesa": "libosmesa6 (and the Python package pyopengl)",
+    "glfw": "a display (DISPLAY or WAYLAND_DISPLAY) and libglfw3",
+}
+
+
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def configure_gl() -> str:
+    """Set MUJOCO_GL to 'egl' when it is unset and no display is present; return the backend."""
+    if "MUJOCO_GL" not in os.environ and not _has_display():
+        os.environ["MUJOCO_GL"] = "egl"
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    return os.environ.get("MUJOCO_GL", "glfw")
+
+
+def _headless_context_fallback(backend: str) -> None:
+    """If mujoco was imported before vphri_mj chose a backend, it picked GLFW, which cannot work
+    without a display: switch its renderer to the headless backend we chose (EGL or OSMesa)."""
+    from mujoco.rendering.classic import gl_context
+
+    picked = getattr(gl_context, "_MUJOCO_GL", "")
+    if picked == backend or _has_display() or backend not in ("egl", "osmesa"):
+        return
+    if backend == "egl":
+        from mujoco.egl import GLContext
+    else:
+        from mujoco.osmesa import GLContext
+    log.warning("mujoco was imported before vphri_mj with MUJOCO_GL unset and no display; "
+                "rendering with MUJOCO_GL=%s instead of GLFW (set MUJOCO_GL before importing mujoco "
+                "to silence this)", backend)
+    gl_context.GLContext = GLContext
+    gl_context._MUJOCO_GL = backend
+
+
+def make_renderer(model, width: int = 640, height: int = 480):
+    """A mujoco.Renderer, or a RenderError naming the missing system package."""
+    import mujoco
+
+    backend = os.environ.get("MUJOCO_GL", "glfw").lower()
+    try:
+        _headless_context_fallback(backend)
+    except Exception as exc:  # a missing library shows up here too
+        raise RenderError(f"offscreen rendering with MUJOCO_GL={backend} is not available ({type(exc).__name__}: "
+                          f"{exc}). Install {_GL_PACKAGES.get(backend, 'a working OpenGL')}.") from exc
+    if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+        raise RenderError(
+            f"render size {width}x{height} exceeds the model's offscreen buffer "
+            f"{model.vis.global_.offwidth}x{model.vis.global_.offheight} (<visual><global offwidth/offheight>)"
+        )
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # mujoco raises several types for a missing GL
+        need = _GL_PACKAGES.get(backend, "a working OpenGL (set MUJOCO_GL to egl or osmesa)")
+        other = "osmesa" if backend == "egl" else "egl"
+        raise RenderError(
+            f"offscreen rendering with MUJOCO_GL={backend} failed ({type(exc).__name__}: {exc}). "
+            f"Install {need}, or try MUJOCO_GL={other} (needs {_GL_PACKAGES[other]})."
+        ) from exc
+
+
+def still_frame(model, data, camera: str | int = -1, width: int = 640, height: int = 480):
+    """One RGB frame (height, width, 3) of the current state from `camera` (a name or -1 for free)."""
+    import mujoco
+
+    from .naming import object_id
+
+    cam = object_id(model, "camera", camera) if isinstance(camera, str) else camera
+    renderer = make_renderer(model, width, height)
+    try:
+        mujoco.mj_forward(model, data)
+        renderer.update_scene(data, camera=cam)
+        return renderer.render().copy()
+    finally:
+        renderer.close()

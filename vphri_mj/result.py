@@ -1,0 +1,124 @@
+"""A run's result: the recording, its summary metrics, and writing them to disk atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .config import ScenarioConfig
+from .recording import Recording
+
+#: The impact part of the peak: this long after first contact [s].
+IMPACT_WINDOW = 0.030
+#: The final force is the mean over this last stretch of the run [s].
+FINAL_WINDOW = 0.1
+
+
+def _clean(x):
+    """JSON-ready: numpy to Python, non-finite to None."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+class Result:
+    """The recorded time series of a run (``result["q"]``) and its metrics (``summary()``)."""
+
+    def __init__(self, cfg: ScenarioConfig, recording: Recording, spring_capacity: np.ndarray,
+                 torque_limit: np.ndarray):
+        self.config = cfg
+        self.recording = recording
+        self.spring_capacity = spring_capacity
+        self.torque_limit = torque_limit
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.recording[name]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.recording["t"]
+
+    def summary(self) -> dict:
+        """Metrics of the run (JSON-ready; None where a quantity does not exist)."""
+        rec, cfg = self.recording, self.config
+        t = rec["t"]
+        dt = cfg.timestep
+        force = rec["contact_force_norm"]
+        touching = np.flatnonzero(rec["n_contacts"] > 0)
+        first = float(t[touching[0]]) if touching.size else None
+        detected = np.flatnonzero(rec["detected"] > 0)
+        t_det = float(t[detected[0]]) if detected.size else None
+        n_final = max(1, int(round(FINAL_WINDOW / dt)))
+        tau_ext = np.abs(rec["tau_ext_est"])
+        g = rec["g"]
+        out: dict = {
+            "name": cfg.name,
+            "case": cfg.case,
+            "duration_s": float(t[-1] + dt) if t.size else 0.0,
+            "peak_contact_force_N": float(force.max()) if force.size else 0.0,
+            "peak_contact_force_time_s": float(t[int(np.argmax(force))]) if force.size and force.max() > 0 else None,
+            "final_contact_force_N": float(force[-n_final:].mean()) if force.size else 0.0,
+            "first_contact_time_s": first,
+            "detection_time_s": t_det,
+            "detection_delay_s": (t_det - first) if (t_det is not None and first is not None) else None,
+            "max_penetration_m": float(rec["penetration"].max()) if force.size else 0.0,
+            "peak_abs_tau_ext_est_Nm": tau_ext.max(axis=0).tolist(),
+            "peak_g": g.max(axis=0).tolist(),
+            "spring_torque_capacity_Nm": self.spring_capacity.tolist(),
+            "peak_abs_joint_torque_Nm": np.abs(rec["joint_torque"]).max(axis=0).tolist(),
+            "saturated_fraction": float(np.mean(np.any(rec["saturated"] > 0, axis=1) |
+                                                np.any(rec["command_saturated"] > 0, axis=1))),
+            "final_K_Nm_per_rad": rec["K"][-1].tolist(),
+            "min_K_Nm_per_rad": rec["K"].min(axis=0).tolist(),
+            "frozen_at_s": float(rec["t_interp"][-1]) if t_det is not None else None,
+        }
+        if first is not None:
+            k0 = touching[0]
+            k1 = k0 + int(round(IMPACT_WINDOW / dt))
+            out["impact_peak_force_N"] = float(force[k0:k1].max())
+            out["post_impact_peak_force_N"] = float(force[k1:].max()) if k1 < force.size else 0.0
+            out["max_g_before_contact"] = g[:k0].max(axis=0).tolist() if k0 > 0 else [0.0] * g.shape[1]
+        else:
+            out["impact_peak_force_N"] = None
+            out["post_impact_peak_force_N"] = None
+            out["max_g_before_contact"] = g.max(axis=0).tolist()
+        out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
+        return _clean(out)
+
+    def save(self, directory: str | os.PathLike) -> Path:
+        """Write timeseries.csv (units in the header) and summary.json into `directory`, atomically."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        cols = self.recording.columns()
+        header = ",".join(f"{name} [{unit}]" for name, unit, _ in cols)
+        table = np.column_stack([c for _, _, c in cols]) if cols else np.zeros((0, 0))
+        _atomic_write(directory / "timeseries.csv",
+                      lambda f: np.savetxt(f, table, delimiter=",", header=header, comments="", fmt="%.9g"))
+        _atomic_write(directory / "summary.json",
+                      lambda f: f.write(json.dumps(self.summary(), indent=2).encode() + b"\n"))
+        return directory
+
+
+def _atomic_write(path: Path, write) -> None:
+    """Write through a temporary file in the same directory, then rename over `path`."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,222 @@
+"""Scenario files: TOML (the standard library's tomllib) to ScenarioConfig and back.
+
+Loading is strict: an unknown key is rejected with the closest valid one, a wrong type or an
+out-of-range value with the file, the dotted key, the value and what is allowed. Presets are TOML
+files shipped in vphri_mj/presets/ and go through the same loader as a user's file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import inspect
+import math
+import re
+import tomllib
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+from . import config as C
+from .errors import ConfigError, unknown_name
+
+PRESET_DIR = Path(__file__).resolve().parent / "presets"
+
+#: TOML table -> config class.
+SECTIONS: dict[str, type] = {
+    "trajectory": C.TrajectoryConfig,
+    "robot": C.RobotConfig,
+    "joint": C.JointConfig,
+    "controller": C.ControllerConfig,
+    "wall": C.WallConfig,
+    "detection": C.DetectionConfig,
+    "sensors": C.SensorConfig,
+}
+TOP_LEVEL = ("name", "description", "case", "duration", "timestep", "model")
+#: Fields that exist only in Python (not in files).
+PYTHON_ONLY = {("joint", "custom")}
+
+
+def preset_names() -> list[str]:
+    return sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+
+
+def preset_path(name: str) -> Path:
+    path = PRESET_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise unknown_name("preset", name, preset_names())
+    return path
+
+
+def preset(name: str) -> C.ScenarioConfig:
+    """A built-in preset by name (see ``vphri presets``)."""
+    return load_scenario_file(preset_path(name))
+
+
+def load_scenario(spec: str | Path) -> C.ScenarioConfig:
+    """A preset name or a TOML file path."""
+    path = Path(spec)
+    if path.suffix == ".toml" or path.exists() or "/" in str(spec):
+        return load_scenario_file(path)
+    return preset(str(spec))
+
+
+def load_scenario_file(path: str | Path) -> C.ScenarioConfig:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: scenario file does not exist")
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return scenario_from_dict(doc)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def _fields(cls) -> dict[str, dataclasses.Field]:
+    return {f.name: f for f in dataclasses.fields(cls)}
+
+
+def _closest(key: str, valid) -> str:
+    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _check_type(where: str, value: Any, annotation: Any) -> Any:
+    """Check a TOML value against a field annotation (as a string from `from __future__ import annotations`)."""
+    ann = annotation if isinstance(annotation, str) else str(annotation)
+    if ann.startswith("tuple"):
+        if not isinstance(value, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                  for v in value):
+            raise ConfigError(f"{where}: expected a list of numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+    if ann == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if ann == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected a whole number, got {value!r}")
+        return value
+    if ann == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if ann == "str":
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        return value
+    return value
+
+
+def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
+    """Build and validate a ScenarioConfig from a nested dict (a parsed TOML document)."""
+    valid_top = set(TOP_LEVEL) | set(SECTIONS)
+    for key in doc:
+        if key not in valid_top:
+            raise ConfigError(f"unknown key {key!r}{_closest(key, valid_top)} (valid: {', '.join(sorted(valid_top))})")
+    top_fields = _fields(C.ScenarioConfig)
+    kwargs: dict[str, Any] = {}
+    for key in TOP_LEVEL:
+        if key in doc:
+            kwargs[key] = _check_type(key, doc[key], top_fields[key].type)
+    if "trajectory" not in doc:
+        raise ConfigError("missing table [trajectory] (needs at least q0 and qf)")
+    for section, cls in SECTIONS.items():
+        if section not in doc:
+            continue
+        table = doc[section]
+        if not isinstance(table, dict):
+            raise ConfigError(f"{section}: expected a table [{section}], got {table!r}")
+        fields = {k: f for k, f in _fields(cls).items() if (section, k) not in PYTHON_ONLY}
+        for key in table:
+            if key not in fields:
+                raise ConfigError(f"unknown key {section}.{key!r}{_closest(key, fields)} "
+                                  f"(valid in [{section}]: {', '.join(fields)})")
+        values = {k: _check_type(f"{section}.{k}", v, fields[k].type) for k, v in table.items()}
+        if section == "joint" and "rotor_inertia" in table:
+            values["rotor_inertia"] = _check_type("joint.rotor_inertia", table["rotor_inertia"], "tuple")
+        if section == "trajectory":
+            for req in ("q0", "qf"):
+                if req not in values:
+                    raise ConfigError(f"trajectory.{req}: missing (6 joint angles [rad])")
+        try:
+            kwargs[section] = cls(**values)
+        except TypeError as exc:  # pragma: no cover - guarded by the key checks above
+            raise ConfigError(f"[{section}]: {exc}") from None
+    return C.ScenarioConfig(**kwargs)
+
+
+# --- writing -------------------------------------------------------------------------------
+
+_COMMENT = re.compile(r"^\s+(\w+):[^#=]*(?:=[^#]*)?#\s*(.*)$")
+
+
+def _field_comments(cls) -> dict[str, str]:
+    out = {}
+    for line in inspect.getsource(cls).splitlines():
+        m = _COMMENT.match(line)
+        if m:
+            out[m.group(1)] = m.group(2).strip()
+    return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            raise ConfigError(f"cannot write a non-finite number {v} to TOML")
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise ConfigError(f"cannot write {v!r} to TOML")
+
+
+def scenario_to_toml(cfg: C.ScenarioConfig) -> str:
+    """The config as a TOML document (with units as comments) that load_scenario reads back equal."""
+    if cfg.joint.law == "custom":
+        raise ConfigError("joint.law = 'custom' holds a Python object and cannot be written to TOML")
+    lines = []
+    comments = _field_comments(C.ScenarioConfig)
+    for key in TOP_LEVEL:
+        lines.append(f"{key} = {_toml_value(getattr(cfg, key))}" + (f"  # {comments[key]}" if key in comments else ""))
+    for section, cls in SECTIONS.items():
+        obj = getattr(cfg, section)
+        comments = _field_comments(cls)
+        lines += ["", f"[{section}]"]
+        doc = inspect.getdoc(cls)
+        if doc:
+            lines.insert(len(lines) - 1, f"# {doc.splitlines()[0]}")
+        for f in dataclasses.fields(cls):
+            if (section, f.name) in PYTHON_ONLY:
+                continue
+            value = getattr(obj, f.name)
+            if value is None:
+                lines.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
+                continue
+            lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
+    return "\n".join(lines) + "\n"
+
+
+def flatten(cfg: C.ScenarioConfig) -> dict[str, Any]:
+    """Dotted keys -> values, as `vphri preset` prints them (for sweeps and tables)."""
+    out: dict[str, Any] = {k: getattr(cfg, k) for k in TOP_LEVEL}
+    for section in SECTIONS:
+        obj = getattr(cfg, section)
+        for f in dataclasses.fields(obj):
+            if (section, f.name) not in PYTHON_ONLY:
+                out[f"{section}.{f.name}"] = getattr(obj, f.name)
+    return out
+
+
+_ = (typing, types)  # annotations are strings here (from __future__), checked by _check_type
