@@ -9,10 +9,23 @@ from .render import configure_gl as _configure_gl
 _configure_gl()  # before mujoco is imported anywhere in this package
 
 from .assets import load_model, model_path, models_dir  # noqa: E402
+from .config import (  # noqa: E402
+    ControllerConfig,
+    DetectionConfig,
+    JointConfig,
+    RobotConfig,
+    ScenarioConfig,
+    SensorConfig,
+    TrajectoryConfig,
+    WallConfig,
+)
 from .errors import ConfigError, NameLookupError, RenderError, SimulationError, VphriError  # noqa: E402
 from .joint import VirtualJoint, case_armature  # noqa: E402
 from .naming import JOINT_NAMES, object_id  # noqa: E402
 from .plant import Plant  # noqa: E402
+from .result import Result  # noqa: E402
+from .scenario_io import load_scenario, preset, preset_names, scenario_to_toml  # noqa: E402
+from .simulation import Scenario, simulate  # noqa: E402
 from .stiffness import ConstantStiffness, CustomStiffness, PaperStiffness, RigidJoint, StiffnessLaw  # noqa: E402
 
 __version__ = "0.1.0"
@@ -20,6 +33,21 @@ __version__ = "0.1.0"
 __all__ = [
     "JOINT_NAMES",
     "ConfigError",
+    "ControllerConfig",
+    "DetectionConfig",
+    "JointConfig",
+    "Result",
+    "RobotConfig",
+    "Scenario",
+    "ScenarioConfig",
+    "SensorConfig",
+    "TrajectoryConfig",
+    "WallConfig",
+    "load_scenario",
+    "preset",
+    "preset_names",
+    "scenario_to_toml",
+    "simulate",
     "ConstantStiffness",
     "CustomStiffness",
     "NameLookupError",

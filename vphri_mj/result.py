@@ -38,11 +38,12 @@ class Result:
     """The recorded time series of a run (``result["q"]``) and its metrics (``summary()``)."""
 
     def __init__(self, cfg: ScenarioConfig, recording: Recording, spring_capacity: np.ndarray,
-                 torque_limit: np.ndarray):
+                 torque_limit: np.ndarray, impact: dict | None = None):
         self.config = cfg
         self.recording = recording
         self.spring_capacity = spring_capacity
         self.torque_limit = torque_limit
+        self.impact = impact or {}
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.recording[name]
@@ -95,6 +96,7 @@ class Result:
             out["impact_peak_force_N"] = None
             out["post_impact_peak_force_N"] = None
             out["max_g_before_contact"] = g.max(axis=0).tolist()
+        out.update(self.impact)
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         return _clean(out)
 

@@ -47,7 +47,35 @@ class Scenario:
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
         rec = run(self.plant, self.joint, self.controller, self.cfg.n_steps, self.sensors, self.wall, progress)
         return Result(self.cfg, rec, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
-                      torque_limit=self.plant.torque_limit.copy())
+                      torque_limit=self.plant.torque_limit.copy(), impact=self.impact_estimate(rec))
+
+    def impact_estimate(self, rec) -> dict:
+        """The closed-form impact peak v_n sqrt(Ks m_eff) at the first contact of a recording.
+
+        v_n: the contact point's approach speed along the wall normal; m_eff = 1 / (n^T J M^-1 J^T n)
+        of this case's link model (joint armature of the case; case B's rotor is behind the spring).
+        """
+        touching = np.flatnonzero(rec["n_contacts"] > 0)
+        if touching.size == 0:
+            return {}
+        k = int(touching[0])
+        m = self.plant.model
+        d = mujoco.MjData(m)
+        d.qpos[self.plant.qpos_idx] = rec["q"][k]
+        d.qvel[self.plant.dof_idx] = rec["qd"][k]
+        mujoco.mj_forward(m, d)
+        point, normal = rec["contact_point"][k], rec["contact_normal"][k]
+        body = int(rec["contact_body"][k])
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jacp, None, point, body)
+        jn = normal @ jacp
+        x = np.zeros(m.nv)
+        mujoco.mj_solveM(m, d, x.reshape(1, -1), jn.reshape(1, -1))
+        m_eff = 1.0 / float(jn @ x)
+        v_n = -float(jn @ d.qvel)
+        return {"impact_normal_speed_m_s": v_n, "impact_effective_mass_kg": m_eff,
+                "impact_body": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body),
+                "impact_closed_form_peak_N": v_n * float(np.sqrt(self.cfg.wall.stiffness * m_eff))}
 
 
 def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None) -> Result:

@@ -1,8 +1,10 @@
 """The wall and the first estimator (paper Eq. 12-13).
 
 MuJoCo's collision engine (mj_geomDistance: the narrow phase) finds, for every arm collision geom,
-its deepest point in the wall box and the penetration depth. The default force law is the
-paper's linear spring-damper,
+its deepest point in the wall box and the penetration depth. The wall is one spring-damper, as in
+the paper (one penetration X_pen of the end effector): the force acts at the deepest point of all
+the arm's geoms (one spring per touching geom would multiply the wall's stiffness by the number
+of geoms that touch). The default force law is the paper's linear spring-damper,
 
     F = Ks x_pen + D v_pen  along the wall's outward normal, F >= 0   (Eq. 13),
 
@@ -94,17 +96,18 @@ class Wall:
         self.contact_point = np.full(3, np.nan)  # contact point of the largest force [m]
         self.normal = np.zeros(3)  # outward wall normal at that point
         self.n_contacts = np.zeros(1)
+        self.contact_body = np.full(1, -1.0)  # body id of the arm at that point
 
     def signals(self) -> list[Signal]:
         n = len(self.dof_idx)
         return [Signal("contact_force", 3, "N"), Signal("contact_force_norm", 1, "N"), Signal("jtf", n, "Nm"),
                 Signal("penetration", 1, "m"), Signal("contact_point", 3, "m"), Signal("contact_normal", 3, "1"),
-                Signal("n_contacts", 1, "1")]
+                Signal("n_contacts", 1, "1"), Signal("contact_body", 1, "id")]
 
     def outputs(self) -> dict[str, np.ndarray]:
         return {"contact_force": self.force, "contact_force_norm": self.force_norm, "jtf": self.jtf,
                 "penetration": self.penetration, "contact_point": self.contact_point,
-                "contact_normal": self.normal, "n_contacts": self.n_contacts}
+                "contact_normal": self.normal, "n_contacts": self.n_contacts, "contact_body": self.contact_body}
 
     def _box_sdf(self, p: np.ndarray) -> tuple[float, np.ndarray]:
         """Signed distance of p to the wall box and its outward gradient (world frame)."""
@@ -128,35 +131,34 @@ class Wall:
             return
         m, d = self.model, self.data
         d.qfrc_applied[:] = 0.0
-        self._qfrc[:] = 0.0
-        best = 0.0
+        deepest, best = 0.0, None
         for g in self.arm_geoms:
             dist = mujoco.mj_geomDistance(m, d, g, self.geom, _DISTMAX, self._fromto)
             if dist >= 0.0:
                 continue
-            a, b = self._fromto[:3], self._fromto[3:]
-            # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
-            sa, _ = self._box_sdf(a)
-            sb, _ = self._box_sdf(b)
-            arm_point = b if abs(sa) < abs(sb) else a
-            _, normal = self._box_sdf(arm_point)
-            pen = -dist
-            point = arm_point + 0.5 * pen * normal  # midway between the arm's deepest point and the surface
-            body = m.geom_bodyid[g]
-            mujoco.mj_jac(m, d, self._jacp, None, point, body)
-            v_pen = -float(normal @ (self._jacp @ d.qvel))
-            f = max(self.ks * pen + self.damping * v_pen, 0.0)
-            fvec = f * normal
-            self._qfrc += self._jacp.T @ fvec
-            self.force += fvec
-            self.penetration[0] = max(self.penetration[0], pen)
             self.n_contacts[0] += 1
-            if f >= best:
-                best = f
-                self.contact_point[:] = point
-                self.normal[:] = normal
+            if -dist > deepest:
+                deepest, best = -dist, (g, self._fromto.copy())
+        if best is None:
+            return
+        g, fromto = best
+        a, b = fromto[:3], fromto[3:]
+        # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
+        arm_point = b if abs(self._box_sdf(a)[0]) < abs(self._box_sdf(b)[0]) else a
+        _, normal = self._box_sdf(arm_point)
+        point = arm_point + 0.5 * deepest * normal  # midway between the deepest point and the surface
+        body = m.geom_bodyid[g]
+        mujoco.mj_jac(m, d, self._jacp, None, point, body)
+        v_pen = -float(normal @ (self._jacp @ d.qvel))
+        f = max(self.ks * deepest + self.damping * v_pen, 0.0)
+        self.force[:] = f * normal
+        np.dot(self._jacp.T, self.force, out=self._qfrc)
         d.qfrc_applied[:] = self._qfrc
-        self.force_norm[0] = float(np.linalg.norm(self.force))
+        self.penetration[0] = deepest
+        self.contact_point[:] = point
+        self.normal[:] = normal
+        self.contact_body[0] = body
+        self.force_norm[0] = f
         self.jtf[:] = self._qfrc[self.dof_idx]
 
     def measure(self) -> None:
@@ -187,6 +189,7 @@ class Wall:
                 best = float(np.linalg.norm(fvec))
                 self.contact_point[:] = c.pos
                 self.normal[:] = -sign * frame[0]
+                self.contact_body[0] = m.geom_bodyid[arm_geom]
         self.force_norm[0] = float(np.linalg.norm(self.force))
         self.jtf[:] = qfrc[self.dof_idx]
 
@@ -198,6 +201,7 @@ class Wall:
         self.contact_point[:] = np.nan
         self.normal[:] = 0.0
         self.n_contacts[0] = 0.0
+        self.contact_body[0] = -1.0
 
     def effective_mass(self, point: np.ndarray, normal: np.ndarray, body: int) -> float:
         """m_eff = 1 / (n^T J M^-1 J^T n) at a point of `body` along `normal` [kg], current state."""

@@ -1,0 +1,75 @@
+"""Scenario configs and TOML files: presets round-trip, bad values are named."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj.errors import ConfigError, NameLookupError
+from vphri_mj.scenario_io import load_scenario_file, scenario_from_dict, scenario_to_toml
+
+
+@pytest.mark.parametrize("name", vphri_mj.preset_names())
+def test_presets_round_trip_through_toml(tmp_path, name):
+    cfg = vphri_mj.preset(name)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(scenario_to_toml(cfg))
+    assert load_scenario_file(path) == cfg
+
+
+def test_paper_presets_differ_only_in_case_and_names():
+    a, b = vphri_mj.preset("paper-A"), vphri_mj.preset("paper-B")
+    assert dataclasses.replace(a, case="B", name=b.name, description=b.description) == b
+    free = vphri_mj.preset("paper-B-free")
+    assert not free.wall.enabled
+    assert dataclasses.replace(free, wall=b.wall, name=b.name, description=b.description) == b
+
+
+def test_paper_presets_respect_ur3_speed_limits():
+    from vphri_mj.config import SPEED_LIMIT
+    from vphri_mj.trajectory import PolynomialTrajectory
+
+    tr = vphri_mj.preset("paper-B").trajectory
+    speed = PolynomialTrajectory(tr.q0, tr.qf, tr.t_final, tr.order).peak_speed()
+    assert np.all(speed < np.array(SPEED_LIMIT))
+
+
+@pytest.mark.parametrize(
+    ("doc", "match"),
+    [
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "cas": "A"}, "unknown key 'cas'; did you mean 'case'"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"kmx": [1] * 6}}, "did you mean 'kmax'"),
+        ({"trajectory": {"q0": [0] * 5, "qf": [0] * 6}}, "trajectory.q0: expected 6 numbers"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0, 0, 0, 0, 0, 7.0]}}, "trajectory.qf: joint 6 value 7.0 is outside"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6, "t_final": -1.0}}, "trajectory.t_final: must be > 0"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"kmin": [5] * 6, "kmax": [1] * 6}},
+         "Kmin must be <= Kmax"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"d_low": 0.6}}, "ordered d_low < d_high"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"rotor_inertia": [0] * 6}},
+         "joint.rotor_inertia: values must be > 0"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "case": "C"}, "case: must be one of 'A', 'B'"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "wall": {"stiffness": "soft"}},
+         "wall.stiffness: expected a number"),
+        ({"trajectory": {"q0": "up", "qf": [0] * 6}}, "trajectory.q0: expected a list of numbers"),
+    ],
+)
+def test_bad_values_are_named(doc, match):
+    with pytest.raises(ConfigError, match=match):
+        scenario_from_dict(doc)
+
+
+def test_unknown_preset_lists_the_valid_ones():
+    with pytest.raises(NameLookupError, match="Did you mean 'paper-B'.*paper-A"):
+        vphri_mj.preset("paper-b")
+
+
+def test_custom_stiffness_law_from_python():
+    soft = vphri_mj.CustomStiffness(fn=lambda d: 40.0 / (1.0 + (d / 0.2) ** 2), name="lorentzian")
+    base = vphri_mj.preset("paper-B")
+    cfg = dataclasses.replace(base, duration=0.3, joint=dataclasses.replace(base.joint, law="custom", custom=soft))
+    result = vphri_mj.simulate(cfg)
+    k = result["K"]
+    np.testing.assert_allclose(k, 40.0 / (1.0 + (result["deflection"] / 0.2) ** 2))
+    with pytest.raises(ConfigError, match="cannot be written to TOML"):
+        scenario_to_toml(cfg)
