@@ -39,9 +39,11 @@ def test_paper_presets_respect_ur3_speed_limits():
     ("doc", "match"),
     [
         ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "cas": "A"}, "unknown key 'cas'; did you mean 'case'"),
-        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"kmx": [1] * 6}}, "did you mean 'kmax'"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"kmx": [1] * 6}},
+         "unknown key 'joint.kmx'; did you mean 'kmax'"),
         ({"trajectory": {"q0": [0] * 5, "qf": [0] * 6}}, "trajectory.q0: expected 6 numbers"),
-        ({"trajectory": {"q0": [0] * 6, "qf": [0, 0, 0, 0, 0, 7.0]}}, "trajectory.qf: joint 6 value 7.0 is outside"),
+        ({"trajectory": {"q0": [0] * 6, "qf": [0, 0, 0, 0, 0, 7.0]}},
+         "trajectory.qf: joint 6 value 7.0 is outside"),
         ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6, "t_final": -1.0}}, "trajectory.t_final: must be > 0"),
         ({"trajectory": {"q0": [0] * 6, "qf": [0] * 6}, "joint": {"kmin": [5] * 6, "kmax": [1] * 6}},
          "Kmin must be <= Kmax"),

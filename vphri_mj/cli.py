@@ -1,4 +1,14 @@
-"""The `vphri` command line."""
+"""The `vphri` command line.
+
+  vphri reproduce [--out DIR] [--no-video]   the paper's case A vs B: figures, video, summary
+  vphri run SCENARIO [--out DIR] [--video]   one scenario (a preset name or a TOML file)
+  vphri presets                              list the presets
+  vphri preset NAME                          print a preset as an editable TOML file
+  vphri view SCENARIO                        replay a run in MuJoCo's interactive viewer
+  vphri frame                                a still frame of the scene
+
+Exit codes: 0 success, 2 bad input (no traceback), 3 a simulation that failed.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +16,116 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import VphriError
+from .errors import ConfigError, RenderError, SimulationError, VphriError
+
+DEFAULT_OUT = Path("vphri-out")
 
 
-def _cmd_frame(args: argparse.Namespace) -> int:
+def _positive(kind):
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return value
+    return parse
+
+
+def _cmd_reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    out = Path(args.out) if args.out else DEFAULT_OUT / "reproduce"
+    reproduce(out, video=not args.no_video, camera=args.camera, fps=args.fps, speed=args.speed,
+              width=args.width, height=args.height)
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from .reproduce import run_with_progress, staged_directory
+    from .scenario_io import load_scenario
+
+    cfg = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else DEFAULT_OUT / cfg.name
+    with staged_directory(out) as tmp:
+        result = run_with_progress(cfg)
+        result.save(tmp)
+        if args.video:
+            from .progress import Progress
+            from .video import frame_times, render_case, write_video
+
+            times = frame_times(float(result.t[-1]), args.fps, args.speed)
+            with Progress("rendering video  ", len(times)) as p:
+                frames = render_case(result, times, args.camera, args.width, args.height, p)
+            write_video(tmp / "video.mp4", frames, args.fps)
+    s = result.summary()
+    keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "detection_time_s",
+            "max_penetration_m", "impact_peak_force_N", "free_motion_margin")
+    print(f"{cfg.name} (case {cfg.case}):")
+    for k in keys:
+        v = s.get(k)
+        print(f"  {k:24s} {v:.4g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    print(f"wrote {out}/ (timeseries.csv, summary.json{', video.mp4' if args.video else ''})")
+    return 0
+
+
+def _cmd_presets(args) -> int:
+    from .scenario_io import preset, preset_names
+
+    for name in preset_names():
+        print(f"{name:16s} {preset(name).description}")
+    return 0
+
+
+def _cmd_preset(args) -> int:
+    from .scenario_io import preset, preset_path, scenario_to_toml
+
+    cfg = preset(args.name)
+    header = [line for line in preset_path(args.name).read_text().splitlines() if line.startswith("#")][:3]
+    sys.stdout.write("\n".join(header + [f"# Edit and run with: vphri run {args.name}-edited.toml", ""])
+                     + scenario_to_toml(cfg))
+    return 0
+
+
+def _cmd_view(args) -> int:
+    from .render import _has_display
+    from .scenario_io import load_scenario
+
+    cfg = load_scenario(args.scenario)
+    if not _has_display():
+        raise RenderError("vphri view needs a display (DISPLAY or WAYLAND_DISPLAY is not set). Headless, use "
+                          f"'vphri run {args.scenario} --video' for an offscreen video instead.")
+    import time
+
+    import mujoco
+    import mujoco.viewer
+
+    from .reproduce import run_with_progress
+    from .simulation import Scenario
+
+    result = run_with_progress(cfg)
+    sc = Scenario(cfg)
+    model, data = sc.plant.model, sc.plant.data
+    with mujoco.viewer.launch_passive(model, data) as viewer:
+        start = time.monotonic()
+        while viewer.is_running():
+            t = (time.monotonic() - start) * args.speed % float(result.t[-1])
+            k = int(t / cfg.timestep)
+            data.qpos[sc.plant.qpos_idx] = result["q"][k]
+            mujoco.mj_forward(model, data)
+            viewer.sync()
+            time.sleep(1 / 60)
+    return 0
+
+
+def _cmd_frame(args) -> int:
     import mujoco
     import numpy as np
 
     from .assets import load_model
     from .render import still_frame
+    from .result import _atomic_write
 
     model = load_model(args.model)
     data = mujoco.MjData(model)
@@ -23,25 +134,59 @@ def _cmd_frame(args: argparse.Namespace) -> int:
     image = still_frame(model, data, camera=args.camera, width=args.width, height=args.height)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp.png")
     import matplotlib.image
 
-    matplotlib.image.imsave(tmp, np.asarray(image))
-    tmp.replace(out)
+    _atomic_write(out, lambda f: matplotlib.image.imsave(f, np.asarray(image), format="png"))
     print(f"wrote {out} ({args.width}x{args.height}, camera {args.camera!r})")
     return 0
 
 
+def _video_options(p, width=640, height=360):
+    p.add_argument("--camera", default="overview", help="camera name (default: overview)")
+    p.add_argument("--fps", type=_positive(float), default=25.0, help="video frames per second (default: 25)")
+    p.add_argument("--speed", type=_positive(float), default=0.25,
+                   help="playback speed, 1 = real time (default: 0.25, slow motion)")
+    p.add_argument("--width", type=_positive(int), default=width, help=f"frame width per case (default: {width})")
+    p.add_argument("--height", type=_positive(int), default=height, help=f"frame height (default: {height})")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="vphri", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    frame = sub.add_parser("frame", help="render a still frame of a model's home pose offscreen")
-    frame.add_argument("--model", default="scene", help="bundled model name or .xml path (default: scene)")
-    frame.add_argument("--camera", default="overview", help="camera name (default: overview)")
-    frame.add_argument("--width", type=int, default=1280)
-    frame.add_argument("--height", type=int, default=720)
-    frame.add_argument("--out", default="vphri-out/frame.png", help="output PNG (default: vphri-out/frame.png)")
-    frame.set_defaults(func=_cmd_frame)
+    parser = argparse.ArgumentParser(prog="vphri", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("reproduce", help="the paper's case A vs B: figures, video, summary")
+    p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT / 'reproduce'})")
+    p.add_argument("--no-video", action="store_true", help="skip compare.mp4")
+    _video_options(p)
+    p.set_defaults(func=_cmd_reproduce)
+
+    p = sub.add_parser("run", help="run one scenario (a preset name or a TOML file)")
+    p.add_argument("scenario", help="preset name (see 'vphri presets') or path to a .toml file")
+    p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT}/NAME)")
+    p.add_argument("--video", action="store_true", help="also render video.mp4")
+    _video_options(p)
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("presets", help="list the presets")
+    p.set_defaults(func=_cmd_presets)
+
+    p = sub.add_parser("preset", help="print a preset as TOML")
+    p.add_argument("name")
+    p.set_defaults(func=_cmd_preset)
+
+    p = sub.add_parser("view", help="replay a scenario in the interactive viewer (needs a display)")
+    p.add_argument("scenario")
+    p.add_argument("--speed", type=_positive(float), default=0.25, help="playback speed (default: 0.25)")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("frame", help="render a still frame of a model's home pose offscreen")
+    p.add_argument("--model", default="scene", help="bundled model name or .xml path (default: scene)")
+    p.add_argument("--camera", default="overview", help="camera name (default: overview)")
+    p.add_argument("--width", type=_positive(int), default=1280)
+    p.add_argument("--height", type=_positive(int), default=720)
+    p.add_argument("--out", default=str(DEFAULT_OUT / "frame.png"), help="output PNG")
+    p.set_defaults(func=_cmd_frame)
     return parser
 
 
@@ -49,9 +194,15 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except VphriError as exc:
+    except SimulationError as exc:
+        print(f"vphri: simulation failed: {exc}", file=sys.stderr)
+        return 3
+    except (ConfigError, RenderError, VphriError) as exc:
         print(f"vphri: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("vphri: interrupted; no partial output was left behind", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

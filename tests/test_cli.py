@@ -1,0 +1,140 @@
+"""The `vphri` command line end to end, in temporary directories."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vphri_mj import cli
+from vphri_mj.video import frame_times
+
+FPS, SPEED, W, H = 10.0, 0.25, 320, 180
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "out"
+    code = cli.main(["reproduce", "--out", str(out), "--fps", str(FPS), "--width", str(W), "--height", str(H)])
+    assert code == 0
+    return out
+
+
+def test_reproduce_writes_every_file(reproduced):
+    for case in ("A", "B"):
+        assert (reproduced / case / "timeseries.csv").stat().st_size > 0
+        summary = json.loads((reproduced / case / "summary.json").read_text())
+        assert summary["case"] == case
+    combined = json.loads((reproduced / "summary.json").read_text())
+    assert set(combined) >= {"A", "B", "ratios"}
+    assert combined["ratios"]["B_over_A_peak_contact_force_N"] == pytest.approx(
+        combined["B"]["peak_contact_force_N"] / combined["A"]["peak_contact_force_N"])
+    table = (reproduced / "summary.md").read_text()
+    assert "| peak contact force | 76.00 N |" in table
+    for name in ("fig6_trajectory", "fig7_joints", "fig8_stiffness", "fig9_11_contact_force",
+                 "fig10_final_configurations", "deflection_and_g"):
+        png = (reproduced / f"{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert not [p for p in reproduced.parent.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_compare_video_decodes_and_shows_both_cases(reproduced):
+    import imageio_ffmpeg
+
+    # mediapy.read_video passes -vsync, which the ffmpeg 8 of imageio-ffmpeg no longer accepts.
+    reader = imageio_ffmpeg.read_frames(str(reproduced / "compare.mp4"))
+    meta = next(reader)
+    width, height = meta["size"]
+    video = np.stack([np.frombuffer(f, np.uint8).reshape(height, width, 3) for f in reader])
+    duration = 2.0 - 0.001  # the last recorded step
+    assert len(video) == len(frame_times(duration, FPS, SPEED))
+    assert video.shape[2] == 2 * W and video.shape[1] > H  # two cases side by side, a strip chart below
+    frames = video.astype(float)
+    assert np.abs(frames[-1] - frames[0]).mean() > 1.0  # things move
+    top = frames[:, :H]
+    left, right = top[:, :, :W], top[:, :, W:]
+    assert np.abs(left[-1] - right[-1]).mean() > 1.0  # A and B end differently
+
+
+def test_run_preset_and_print_presets(tmp_path, capsys):
+    assert cli.main(["presets"]) == 0
+    listing = capsys.readouterr().out
+    assert "paper-A " in listing and "paper-B-free" in listing
+    assert cli.main(["preset", "paper-B"]) == 0
+    text = capsys.readouterr().out
+    path = tmp_path / "edited.toml"
+    path.write_text(text.replace("duration = 2.0", "duration = 0.2"))
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "run")]) == 0
+    out = capsys.readouterr().out
+    assert "peak_contact_force_N" in out
+    rows = np.loadtxt(tmp_path / "run" / "timeseries.csv", delimiter=",", skiprows=1)
+    assert rows.shape[0] == 200
+
+
+GOOD = """
+[trajectory]
+q0 = [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0]
+qf = [2.2, -1.2, 1.4, -1.57, -1.5708, 0.0]
+"""
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        (GOOD + "\n[joint]\nkmaxx = [1, 1, 1, 1, 1, 1]\n", "unknown key 'joint.kmaxx'; did you mean 'kmax'"),
+        (GOOD + "\nduration = 2.0\n", "unknown key 'trajectory.duration'; 'duration' is a top-level key"),
+        ("duration = 'long'\n" + GOOD, "duration: expected a number, got 'long'"),
+        (GOOD + "\n[joint]\nkmin = [9, 9, 9, 9, 9, 9]\nkmax = [1, 1, 1, 1, 1, 1]\n", "Kmin must be <= Kmax"),
+        (GOOD + "\n[joint]\nrotor_inertia = [0.1, 0, 0.1, 0.1, 0.1, 0.1]\n", "joint.rotor_inertia: values must be > 0"),
+        ("duration = -1.0\n" + GOOD, "duration: must be > 0.0, got -1.0"),
+        (GOOD.replace("[2.2,", "[9.2,"), "trajectory.qf: joint 1 value 9.2 is outside"),
+        (GOOD.replace("-1.5708, 0.0]\nqf", "0.0]\nqf"), "trajectory.q0: expected 6 numbers"),
+        (GOOD + "\n[joint]\nd_low = 0.7\n", "thresholds must be ordered d_low < d_high"),
+        (GOOD + "\n[trajectory2]\n", "unknown key 'trajectory2'; did you mean 'trajectory'"),
+        ("this is = not toml [", "not valid TOML"),
+    ],
+)
+def test_bad_scenario_files_exit_2_and_name_the_key(tmp_path, capsys, text, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    code = cli.main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert str(path) in err and expected in err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [path]  # nothing written
+
+
+def test_missing_file_and_unknown_preset(tmp_path, capsys):
+    assert cli.main(["run", str(tmp_path / "nope.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert cli.main(["run", "paper-C"]) == 2
+    assert "unknown preset 'paper-C'" in capsys.readouterr().err
+
+
+def test_failure_mid_run_leaves_no_partial_output(tmp_path, monkeypatch, capsys):
+    import vphri_mj.figures
+
+    def broken(results, path):
+        path.write_bytes(b"half")
+        raise RuntimeError("disk full")
+
+    monkeypatch.setitem(vphri_mj.figures.ALL, "fig8_stiffness.png", broken)
+    monkeypatch.setattr("vphri_mj.reproduce.FIGURES", vphri_mj.figures.ALL)
+    with pytest.raises(RuntimeError, match="disk full"):
+        cli.main(["reproduce", "--out", str(tmp_path / "out"), "--no-video"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_view_without_display_is_a_clear_error(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert cli.main(["view", "paper-B"]) == 2
+    assert "needs a display" in capsys.readouterr().err
+
+
+def test_module_entry_point():
+    proc = subprocess.run([sys.executable, "-m", "vphri_mj", "presets"], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0 and "paper-A" in proc.stdout

@@ -1,0 +1,151 @@
+"""The main job: the paper's case A vs case B, with figures, a video and a summary.
+
+Everything is written into a temporary directory beside the output directory and moved into
+place only when complete, so an interrupted or failed run leaves no partial output.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from contextlib import contextmanager
+from pathlib import Path
+
+from .config import ScenarioConfig
+from .errors import ConfigError
+from .figures import ALL as FIGURES
+from .figures import PAPER
+from .progress import Progress
+from .result import Result, _atomic_write, _umask
+from .simulation import simulate
+
+#: Metrics compared in summary.md: (key, label, unit, paper A, paper B).
+COMPARED = [
+    ("peak_contact_force_N", "peak contact force", "N", 76.0, 26.0),
+    ("final_contact_force_N", "final contact force (mean of the last 0.1 s)", "N", 8.0, 2.0),
+    ("impact_peak_force_N", "peak in the first 30 ms after contact", "N", None, None),
+    ("post_impact_peak_force_N", "peak after the first 30 ms", "N", None, None),
+    ("first_contact_time_s", "first contact", "s", 1.08, 1.08),
+    ("detection_time_s", "detection (freeze)", "s", 1.08, 1.08),
+    ("max_penetration_m", "deepest penetration", "m", None, None),
+    ("impact_effective_mass_kg", "effective mass at the contact", "kg", None, None),
+    ("impact_closed_form_peak_N", "closed-form impact peak v_n sqrt(Ks m_eff)", "N", None, None),
+]
+
+
+@contextmanager
+def staged_directory(out: Path, overwrite: bool = True):
+    """Yield a temporary directory; on success it replaces `out`, on any failure it is removed."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out: {out} exists and is not a directory")
+    if out.exists() and not overwrite:
+        raise ConfigError(f"--out: {out} exists; pass --overwrite to replace it")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp creates 0700
+    try:
+        yield tmp
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def run_with_progress(cfg: ScenarioConfig, quiet: bool | None = None) -> Result:
+    with Progress(f"simulating {cfg.name:14s}", cfg.n_steps, enabled=None if quiet is None else not quiet) as p:
+        return simulate(cfg, progress=p)
+
+
+def ratios(a: dict, b: dict) -> dict:
+    out = {}
+    for key in ("peak_contact_force_N", "final_contact_force_N", "impact_peak_force_N", "max_penetration_m"):
+        if a.get(key) and b.get(key) is not None:
+            out[f"B_over_A_{key}"] = b[key] / a[key]
+    return out
+
+
+def _fmt(v, unit: str) -> str:
+    if v is None:
+        return "none"
+    if isinstance(v, float):
+        return f"{v * 1000:.1f} mm" if unit == "m" else f"{v:.3f} s" if unit == "s" else f"{v:.2f} {unit}"
+    return str(v)
+
+
+def summary_markdown(results: dict[str, Result], combined: dict) -> str:
+    a, b = combined["A"], combined["B"]
+    lines = ["# vphri_mj: the paper's case A vs case B", "",
+             f"Scenarios: `{results['A'].config.name}` and `{results['B'].config.name}` "
+             "(`vphri preset NAME` prints them). Paper: Diab et al. 2020, Fig. 9-11.", "",
+             "| quantity | paper A | ours A | paper B | ours B |", "|---|---|---|---|---|"]
+    for key, label, unit, pa, pb in COMPARED:
+        lines.append(f"| {label} | {_fmt(pa, unit) if pa is not None else '-'} | {_fmt(a.get(key), unit)} | "
+                     f"{_fmt(pb, unit) if pb is not None else '-'} | {_fmt(b.get(key), unit)} |")
+    r = combined["ratios"]
+    pr = PAPER["B"]["peak"] / PAPER["A"]["peak"]
+    lines += ["", f"B/A peak: ours {r.get('B_over_A_peak_contact_force_N', float('nan')):.2f}, paper {pr:.2f}.",
+              f"B/A impact peak: ours {r.get('B_over_A_impact_peak_force_N', float('nan')):.2f}; "
+              f"sqrt(m_eff B / m_eff A) = "
+              f"{(b['impact_effective_mass_kg'] / a['impact_effective_mass_kg']) ** 0.5:.2f} "
+              "(the armature moved behind the spring)." if a.get("impact_effective_mass_kg") and
+              b.get("impact_effective_mass_kg") else "", "",
+              f"Case B detected the collision: {'yes' if b['detection_time_s'] is not None else 'no'}; "
+              f"final K on q1: {b['final_K_Nm_per_rad'][0]} Nm/rad (Kmin {results['B'].config.joint.kmin[0]}).",
+              "", "Why the numbers differ from the paper's: docs/paper-notes.md, \"What the presets show\"."]
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overview", fps: float = 25.0,
+              speed: float = 0.25, width: int = 640, height: int = 360, presets=("paper-A", "paper-B"),
+              quiet: bool | None = None, log: Callable[[str], None] = print) -> dict:
+    """Run case A and case B and write everything into `out`. Returns {file kind: path}."""
+    from .scenario_io import preset
+
+    cfgs = {"A": preset(presets[0]), "B": preset(presets[1])}
+    out = Path(out)
+    written: dict[str, Path] = {}
+    with staged_directory(out) as tmp:
+        results = {name: run_with_progress(cfg, quiet) for name, cfg in cfgs.items()}
+        for name, r in results.items():
+            r.save(tmp / name)
+            written[f"{name}/timeseries.csv"] = out / name / "timeseries.csv"
+            written[f"{name}/summary.json"] = out / name / "summary.json"
+        combined = {"A": results["A"].summary(), "B": results["B"].summary()}
+        combined["ratios"] = ratios(combined["A"], combined["B"])
+        combined["paper"] = PAPER
+        _atomic_write(tmp / "summary.json", lambda f: f.write((json.dumps(combined, indent=2) + "\n").encode()))
+        _atomic_write(tmp / "summary.md", lambda f: f.write(summary_markdown(results, combined).encode()))
+        written["summary.json"] = out / "summary.json"
+        written["summary.md"] = out / "summary.md"
+        with Progress("figures          ", len(FIGURES), enabled=None if quiet is None else not quiet) as p:
+            for i, (filename, make) in enumerate(FIGURES.items()):
+                make(results, tmp / filename)
+                written[filename] = out / filename
+                p(i)
+        if video:
+            from .video import compare_frames, frame_times, write_video
+
+            n = len(frame_times(min(r.t[-1] for r in results.values()), fps, speed)) * len(results)
+            with Progress("rendering video  ", n, enabled=None if quiet is None else not quiet) as p:
+                frames, fps_out = compare_frames(results, camera, width, height, fps, speed, progress=p)
+            write_video(tmp / "compare.mp4", frames, fps_out)
+            written["compare.mp4"] = out / "compare.mp4"
+    a, b = combined["A"], combined["B"]
+    log(f"case A: peak {a['peak_contact_force_N']:.1f} N, final {a['final_contact_force_N']:.1f} N "
+        f"(paper 76 N, 8 N)")
+    log(f"case B: peak {b['peak_contact_force_N']:.1f} N, final {b['final_contact_force_N']:.1f} N "
+        f"(paper 26 N, 2 N)")
+    log(f"wrote {len(written)} files to {out}/:")
+    for key in written:
+        log(f"  {key}")
+    return {k: str(v) for k, v in written.items()}
