@@ -55,4 +55,11 @@
       <geom name="wall" class="wall" size="0.2 0.05 0.3"/>
     </body>
   </worldbody>
+
+  <sensor>
+    <!-- MuJoCo's own arm-wall contact force, read when a scenario selects contact_model = "native"
+         (the net force on the wall, its centroid and normal). -->
+    <contact name="wall_contact" subtree1="base" body2="wall" data="found force torque dist pos normal"
+             reduce="netforce" num="1"/>
+  </sensor>
 </mujoco>

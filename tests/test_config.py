@@ -72,6 +72,7 @@ def test_custom_stiffness_law_from_python():
     cfg = dataclasses.replace(base, duration=0.3, joint=dataclasses.replace(base.joint, law="custom", custom=soft))
     result = vphri_mj.simulate(cfg)
     k = result["K"]
-    np.testing.assert_allclose(k, 40.0 / (1.0 + (result["deflection"] / 0.2) ** 2))
+    # A user law runs compiled as a table on a 1.6e-4 rad grid, interpolated linearly.
+    np.testing.assert_allclose(k, 40.0 / (1.0 + (result["deflection"] / 0.2) ** 2), rtol=1e-5)
     with pytest.raises(ConfigError, match="cannot be written to TOML"):
         scenario_to_toml(cfg)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from vphri_mj import ConstantStiffness, Plant, RigidJoint, VirtualJoint, case_armature
-from vphri_mj.loop import run
+from vphri_mj.simulation import run_open_loop
 
 ONE_JOINT = """
 <mujoco>
@@ -31,8 +31,7 @@ def free_oscillation(dt, k=50.0, b=0.02, d0=0.1, duration=2.0):
     link_inertia = plant.model.body_inertia[1, 1]
     plant.reset(np.zeros(1))
     joint = VirtualJoint(ConstantStiffness(k=(k,)), rotor_inertia=(b,))
-    joint.reset(plant.q, deflection=np.array([d0]))
-    rec = run(plant, joint, lambda t, s, j, out: out.fill(0.0), int(round(duration / dt)))
+    rec = run_open_loop(plant, joint, np.zeros((int(round(duration / dt)), 1)), deflection=np.array([d0]))
     energy = (0.5 * link_inertia * rec["qd"] ** 2 + 0.5 * b * rec["theta_dot"] ** 2
               + 0.5 * k * (rec["theta"] - rec["q"]) ** 2)
     return rec, energy, link_inertia
@@ -66,19 +65,17 @@ def test_rigid_limit_converges_to_rigid_joint():
     dt, b, duration = 1e-4, 0.05, 1.0
     steps = int(duration / dt)
 
-    def motor(t, sensors, joint, out):
-        out[0] = 3.0 * np.sin(6.0 * t)
+    motor = 3.0 * np.sin(6.0 * np.arange(steps) * dt)[:, None]  # tau_m(t) [Nm]
 
     rigid_plant = one_joint(dt, armature=b, gravity="0 0 -9.81", com=0.3)
     rigid_plant.reset(np.zeros(1))
-    rigid = run(rigid_plant, VirtualJoint(RigidJoint(), (b,)), motor, steps)
+    rigid = run_open_loop(rigid_plant, VirtualJoint(RigidJoint(), (b,)), motor)
     errors = []
     for k in (1e2, 1e3, 1e4):
         plant = one_joint(dt, armature=case_armature((b,), flexible=True)[0], gravity="0 0 -9.81", com=0.3)
         plant.reset(np.zeros(1))
         joint = VirtualJoint(ConstantStiffness(k=(k,)), (b,))
-        joint.reset(plant.q, deflection=joint.static_deflection(np.array([-1.0 * 9.81 * 0.3])))
-        flex = run(plant, joint, motor, steps)
+        flex = run_open_loop(plant, joint, motor, deflection=joint.static_deflection(np.array([-1.0 * 9.81 * 0.3])))
         errors.append(np.max(np.abs(flex["q"] - rigid["q"])))
     assert np.ptp(rigid["q"]) > 0.5  # the motion is large compared with the errors
     assert errors[1] < 0.3 * errors[0] and errors[2] < 0.3 * errors[1]
@@ -96,5 +93,6 @@ def test_static_deflection_inverts_the_spring():
 
     joint = VirtualJoint(PaperStiffness(kmin=(0.001,) * 2, kmax=(100.0,) * 2), (0.1, 0.1))
     d = joint.static_deflection(np.array([5.0, -15.0]))
-    np.testing.assert_allclose(joint.law.torque(d), [5.0, -15.0], rtol=1e-9)
+    # A table of 4001 points on the rising branch, interpolated linearly: error ~ (7e-5 rad)^2 |F''|.
+    np.testing.assert_allclose(joint.law.torque(d), [5.0, -15.0], rtol=1e-6)
     assert d[0] == pytest.approx(0.05)

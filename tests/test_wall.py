@@ -9,7 +9,9 @@ import pytest
 
 import vphri_mj
 from vphri_mj.config import WallConfig
-from vphri_mj.wall import Wall
+from vphri_mj.plant import Plant
+from vphri_mj.simulation import wall_force_now
+from vphri_mj.wall import WallSetup
 
 BALL = """
 <mujoco>
@@ -26,25 +28,25 @@ BALL = """
     </body>
     <body name="wall" mocap="true" pos="0.2 0 0"><geom name="wall" class="wall" size="0.1 0.5 0.5"/></body>
   </worldbody>
+  <actuator><motor name="j" joint="j"/></actuator>
+  <sensor>
+    <contact subtree1="ball" body2="wall" data="found force torque dist pos normal" reduce="netforce" num="1"/>
+  </sensor>
 </mujoco>
 """
 PEN, SPEED, KS, D = 0.002, 0.3, 20000.0, 40.0  # [m], [m/s] toward the wall, [N/m], [N s/m]
 
 
 def wall_force(mass: float, contact_model: str) -> float:
-    model = mujoco.MjModel.from_xml_string(BALL.format(mass=mass))
-    data = mujoco.MjData(model)
+    plant = Plant(mujoco.MjModel.from_xml_string(BALL.format(mass=mass)), joint_names=("j",))
     cfg = WallConfig(pos=(0.2, 0, 0), size=(0.1, 0.5, 0.5), contact_model=contact_model, stiffness=KS, damping=D)
-    wall = Wall(model, data, cfg, np.array([0]))
-    data.qpos[0] = 0.1 - 0.05 + PEN  # sphere surface PEN past the wall face at x = 0.1
-    data.qvel[0] = SPEED
-    mujoco.mj_forward(model, data)
-    if contact_model == "eq13":
-        wall.apply()
-    else:
-        wall.measure()
-    assert wall.force[0] < 0  # pushes the ball back, out of the wall
-    return float(wall.force_norm[0])
+    wall = WallSetup(plant.model, plant.data, cfg)
+    plant.data.qpos[0] = 0.1 - 0.05 + PEN  # sphere surface PEN past the wall face at x = 0.1
+    plant.data.qvel[0] = SPEED
+    mujoco.mj_forward(plant.model, plant.data)
+    force, norm = wall_force_now(plant, wall)
+    assert force[0] < 0  # pushes the ball back, out of the wall
+    return norm
 
 
 def test_eq13_force_is_the_hand_value_and_independent_of_mass():
@@ -83,8 +85,7 @@ def stiff_impacts():
     for case in ("A", "B"):
         cfg = vphri_mj.preset(f"paper-{case}")
         # Hand (75 N/mm, ISO/TS 15066): the impact sets the peak. No wall damping (the closed form
-        # is for an undamped spring); 0.25 ms resolves the ~20 ms contact (1 ms overestimates it by
-        # about 13 %, see docs/paper-notes.md).
+        # is for an undamped spring); 0.25 ms resolves the ~20 ms contact well (docs/paper-notes.md).
         cfg = dataclasses.replace(cfg, timestep=0.00025, duration=1.13,
                                   wall=dataclasses.replace(cfg.wall, stiffness=75000.0, damping=0.0))
         out[case] = vphri_mj.simulate(cfg)

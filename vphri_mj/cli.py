@@ -5,6 +5,7 @@
   vphri presets                              list the presets
   vphri preset NAME                          print a preset as an editable TOML file
   vphri view SCENARIO                        replay a run in MuJoCo's interactive viewer
+  vphri bench [--json]                       the loop's cost against raw MuJoCo
   vphri frame                                a still frame of the scene
 
 Exit codes: 0 success, 2 bad input (no traceback), 3 a simulation that failed.
@@ -119,6 +120,29 @@ def _cmd_view(args) -> int:
     return 0
 
 
+def _cmd_bench(args) -> int:
+    import json
+
+    from .bench import bench
+
+    log = None if args.json else (lambda line: print(line, file=sys.stderr))
+    out = bench(rounds=args.rounds, parallel_runs=args.parallel_runs, log=log)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"raw mj_step (replayed forces)   {out['raw_us_per_step']:7.2f} us/step")
+    print(f"full loop, case B               {out['full_us_per_step']:7.2f} us/step   ratio {out['ratio']:.2f}")
+    print(f"full loop, case A               {out['full_case_a_us_per_step']:7.2f} us/step   "
+          f"ratio {out['ratio_case_a']:.2f}")
+    print(f"first call (compile or cache)   {out['first_call_s']:7.2f} s (not in the figures above)")
+    if "parallel_speedup" in out:
+        print(f"{out['parallel_runs']} runs on {out['parallel_workers']} processes: {out['parallel_speedup']:.2f}x "
+              f"faster than one ({out['serial_s']:.2f} s -> {out['parallel_s']:.2f} s)")
+    print(f"medians of {out['rounds']} rounds of {out['steps_per_round']} steps, alternating order"
+          + ("" if out["compiled"] else "; NOT compiled (NUMBA_DISABLE_JIT or no numba)"))
+    return 0
+
+
 def _cmd_frame(args) -> int:
     import mujoco
     import numpy as np
@@ -179,6 +203,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario")
     p.add_argument("--speed", type=_positive(float), default=0.25, help="playback speed (default: 0.25)")
     p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("bench", help="the full loop's cost against raw MuJoCo on the same model and contacts")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--rounds", type=_positive(int), default=7, help="rounds per figure (default: 7)")
+    p.add_argument("--parallel-runs", type=int, default=8, help="runs for the parallel speed-up, 0 to skip (default 8)")
+    p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("frame", help="render a still frame of a model's home pose offscreen")
     p.add_argument("--model", default="scene", help="bundled model name or .xml path (default: scene)")

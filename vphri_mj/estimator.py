@@ -16,6 +16,8 @@ import copy
 import mujoco
 import numpy as np
 
+from . import kernels as K
+
 
 class InverseDynamics:
     """tau_hat at a desired state on a contact-free copy of the model."""
@@ -37,10 +39,11 @@ class InverseDynamics:
         return out
 
 
+MAPPINGS = {"abs": 0, "paper": 1}
+
+
 def map_torque(tau_ext: np.ndarray, tau_max: np.ndarray, mapping: str, out: np.ndarray) -> np.ndarray:
-    """Eq. 18. "abs": |tau_ext| / tau_max. "paper": (tau_ext - tau_min) / (tau_max - tau_min), tau_min = -tau_max."""
-    if mapping == "abs":
-        np.divide(np.abs(tau_ext), tau_max, out=out)
-    else:
-        np.divide(tau_ext + tau_max, 2.0 * tau_max, out=out)
+    """Eq. 18 (kernels.map_torque). "abs": |tau_ext| / tau_max. "paper": (tau_ext - tau_min) /
+    (tau_max - tau_min) with tau_min = -tau_max."""
+    K.map_torque(np.asarray(tau_ext, float), np.asarray(tau_max, float), MAPPINGS[mapping], out)
     return out

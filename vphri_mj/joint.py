@@ -1,11 +1,14 @@
-"""The virtual flexible joint (paper Eq. 8-10): a motor-side rotor per joint and its spring.
+"""The virtual flexible joint (paper Eq. 8-10): its law, rotor inertia and static behaviour.
 
 The controller commands the rotor torque tau_m; the rotor integrates Eq. 9,
 
     B theta'' = tau_m - F(theta, q),    F = K(theta - q) (theta - q)   (Eq. 10, K from a law),
 
 and F is written to the real joint as its actuation (Eq. 8). With ``RigidJoint`` there is no
-rotor: tau_m goes to the joint unchanged (the paper's case A, Eq. 1-2).
+rotor: tau_m goes to the joint unchanged (the paper's case A, Eq. 1-2). The per-step math is in
+kernels.py (``rotor_step``, ``stiffness``) and runs inside loop.py; this module holds what is set
+up once: the law's parameters for the kernels, the spring's torque capacity and the inverse of its
+rising branch (the deflection that carries a given torque).
 
 Integration scheme: semi-implicit (symplectic) Euler, the same scheme as MuJoCo's Euler and
 implicitfast integrators use for the link when no velocity-dependent forces are present. With
@@ -17,25 +20,16 @@ bounded and shrink in proportion to dt (tests/test_joint.py).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
+from . import kernels as K
 from .errors import ConfigError
-from .stiffness import StiffnessLaw
+from .stiffness import ConstantStiffness, PaperStiffness, RigidJoint, StiffnessLaw
 
-
-def rotor_step(theta: np.ndarray, theta_dot: np.ndarray, tau_m: np.ndarray, spring: np.ndarray,
-               inv_b: np.ndarray, dt: float) -> None:
-    """One semi-implicit Euler step of Eq. 9, in place: w += dt (tau_m - F) / B; theta += dt w."""
-    for i in range(theta.shape[0]):
-        theta_dot[i] += dt * (tau_m[i] - spring[i]) * inv_b[i]
-        theta[i] += dt * theta_dot[i]
-
-
-def spring_torque(stiffness: np.ndarray, deflection: np.ndarray, torque: np.ndarray) -> None:
-    """Eq. 10 in place: torque = K * deflection, with K already evaluated at the deflection."""
-    for i in range(deflection.shape[0]):
-        torque[i] = stiffness[i] * deflection[i]
+#: Sampled laws (user functions) are tabulated on this grid of deflections [rad].
+TABLE_GRID = np.linspace(-np.pi, np.pi, 40001)
 
 
 def case_armature(motor_armature: Sequence[float], flexible: bool,
@@ -51,12 +45,39 @@ def case_armature(motor_armature: Sequence[float], flexible: bool,
     return np.broadcast_to(np.asarray(link_armature, dtype=float), motor.shape).copy()
 
 
-class VirtualJoint:
-    """Rotor states and spring of n joints; ``actuate`` turns tau_m into joint torques.
+class LawParams(NamedTuple):
+    """A stiffness law as the kernels take it."""
 
-    law: the stiffness law (``RigidJoint`` for none); rotor_inertia: B per joint [kg m^2].
-    All per-step arrays are preallocated and updated in place.
-    """
+    kind: int
+    kmin: np.ndarray
+    kmax: np.ndarray
+    d_low: float
+    d_high: float
+    k_const: np.ndarray
+    table_d: np.ndarray
+    table_k: np.ndarray
+
+
+def law_params(law: StiffnessLaw, n: int) -> LawParams:
+    """Kernel parameters of a law. Laws other than the built-in ones (e.g. CustomStiffness) are
+    tabulated per joint on TABLE_GRID (each joint's K a function of its own deflection) and
+    interpolated linearly: exact at the grid points, 1.6e-4 rad apart."""
+    zeros = np.zeros(n)
+    empty = (np.zeros(2), np.zeros((n, 2)))
+    if isinstance(law, RigidJoint):
+        return LawParams(K.RIGID, zeros, zeros, 0.0, 0.0, zeros, *empty)
+    if isinstance(law, PaperStiffness):
+        kmin = np.broadcast_to(np.asarray(law.kmin, float), (n,)).copy()
+        kmax = np.broadcast_to(np.asarray(law.kmax, float), (n,)).copy()
+        return LawParams(K.PAPER, kmin, kmax, law.d_low, law.d_high, zeros, *empty)
+    if isinstance(law, ConstantStiffness):
+        return LawParams(K.CONSTANT, zeros, zeros, 0.0, 0.0, np.broadcast_to(np.asarray(law.k, float), (n,)).copy(),
+                         *empty)
+    return LawParams(K.TABLE, zeros, zeros, 0.0, 0.0, zeros, TABLE_GRID.copy(), law.grid(TABLE_GRID, n))
+
+
+class VirtualJoint:
+    """The virtual joint's law and rotor inertia B per joint [kg m^2], and what follows from them."""
 
     def __init__(self, law: StiffnessLaw, rotor_inertia: Sequence[float]):
         b = np.asarray(rotor_inertia, dtype=float)
@@ -65,84 +86,41 @@ class VirtualJoint:
         self.law = law
         self.n = b.size
         self.rotor_inertia = b
-        self._inv_b = 1.0 / b
-        self.theta = np.zeros(self.n)
-        self.theta_dot = np.zeros(self.n)
-        self.deflection = np.zeros(self.n)
-        self.stiffness = np.full(self.n, np.inf if law.rigid else 0.0)
-        self.spring = np.zeros(self.n)
 
     @property
     def flexible(self) -> bool:
         return not self.law.rigid
 
-    def reset(self, q: np.ndarray, qd: np.ndarray | None = None, deflection: np.ndarray | None = None) -> None:
-        """Put the rotor at theta = q + deflection, theta_dot = qd; evaluate K and F there."""
-        qd = np.zeros(self.n) if qd is None else qd
-        d = np.zeros(self.n) if deflection is None or not self.flexible else np.asarray(deflection, float)
-        self.theta[:] = q + d
-        self.theta_dot[:] = qd
-        self.deflection[:] = d
-        if self.flexible:
-            self.law.evaluate(self.deflection, self.stiffness)
-            spring_torque(self.stiffness, self.deflection, self.spring)
-        else:
-            self.spring[:] = 0.0
+    def params(self) -> LawParams:
+        return law_params(self.law, self.n)
 
-    def sense(self, q: np.ndarray, qd: np.ndarray) -> None:
-        """Evaluate deflection, K and the spring torque F at the sensed link state (Eq. 10-11).
+    def capacity_deflection(self, d_max: float = np.pi, samples: int = 4001) -> np.ndarray:
+        """Per joint, the deflection (0..d_max) at which K(d) d is largest."""
+        d = np.linspace(0.0, d_max, samples)
+        return d[np.argmax(self.law.grid(d, self.n) * d, axis=1)]
 
-        q, qd: the joint state the controller senses (the virtual spring lives in the controller).
-        """
+    def deflection_table(self, samples: int = 4001) -> tuple[np.ndarray, np.ndarray]:
+        """(capacity (n,), deflection (n, samples)): the inverse of the spring's rising branch,
+        tabulated uniformly in torque on [0, capacity] (kernels.static_deflection). Eq. 11's jump at
+        d_low makes K(d) d dip by 3.4 %; the running maximum keeps the inverse single-valued."""
         if not self.flexible:
-            self.theta[:] = q
-            self.theta_dot[:] = qd
-            return
-        np.subtract(self.theta, q, out=self.deflection)
-        self.law.evaluate(self.deflection, self.stiffness)
-        spring_torque(self.stiffness, self.deflection, self.spring)
+            return np.ones(self.n), np.zeros((self.n, 2))
+        d_cap = self.capacity_deflection()
+        fine = np.linspace(0.0, 1.0, 4 * samples)
+        capacity = np.empty(self.n)
+        defl = np.empty((self.n, samples))
+        for j in range(self.n):
+            d = fine * d_cap[j]
+            f = np.maximum.accumulate(self.law.grid(d, self.n)[j] * d)
+            capacity[j] = f[-1]
+            defl[j] = np.interp(np.linspace(0.0, capacity[j], samples), f, d)
+        return capacity, defl
 
-    def advance(self, tau_m: np.ndarray, dt: float, joint_torque: np.ndarray) -> None:
-        """Advance the rotor by dt under tau_m (Eq. 9) and write the joint torque: F, or tau_m if rigid."""
-        if not self.flexible:
-            joint_torque[:] = tau_m
-            self.spring[:] = tau_m
-            return
-        rotor_step(self.theta, self.theta_dot, tau_m, self.spring, self._inv_b, dt)
-        joint_torque[:] = self.spring
-
-    def actuate(self, tau_m: np.ndarray, q: np.ndarray, qd: np.ndarray, dt: float, joint_torque: np.ndarray) -> None:
-        """``sense`` then ``advance``: one step of the virtual joint."""
-        self.sense(q, qd)
-        self.advance(tau_m, dt, joint_torque)
-
-    def static_deflection(self, load: np.ndarray, iterations: int = 60) -> np.ndarray:
-        """The deflection d with K(d) d = load per joint, on the law's rising branch (bisection).
-
-        Where the load exceeds the spring's torque capacity, the deflection of the capacity is
-        returned (the spring cannot hold more).
-        """
+    def static_deflection(self, load: np.ndarray) -> np.ndarray:
+        """The deflection d with K(d) d = load per joint (rising branch; at most the capacity's)."""
         if not self.flexible:
             return np.zeros(self.n)
-        load = np.asarray(load, dtype=float)
-        cap_d = self._capacity_deflection()
-        lo = np.zeros(self.n)
-        hi = cap_d.copy()
-        mag = np.abs(load)
-        for _ in range(iterations):
-            mid = 0.5 * (lo + hi)
-            f = self.law.torque(mid)
-            below = f < mag
-            lo = np.where(below, mid, lo)
-            hi = np.where(below, hi, mid)
-        return np.sign(load) * 0.5 * (lo + hi)
-
-    def _capacity_deflection(self, d_max: float = np.pi, samples: int = 4001) -> np.ndarray:
-        best_f = np.full(self.n, -np.inf)
-        best_d = np.zeros(self.n)
-        for d in np.linspace(0.0, d_max, samples):
-            f = self.law.torque(np.full(self.n, d))
-            better = f > best_f
-            best_f = np.where(better, f, best_f)
-            best_d = np.where(better, d, best_d)
-        return best_d
+        capacity, defl = self.deflection_table()
+        out = np.zeros(self.n)
+        K.static_deflection(np.asarray(load, dtype=float), capacity, defl, out)
+        return out

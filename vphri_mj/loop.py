@@ -1,110 +1,409 @@
 """The step loop: the one place where plant, sensors, controller, virtual joint and wall meet.
 
-Per physics step (no process-global mjcb_control; this explicit loop is the step hook):
+Per physics step k (an explicit loop, no process-global mjcb_control):
 
-    sensors.read(plant)                 measured q, qd, qdd (encoders, differences)
-    joint.sense(q, qd)                  deflection, K and spring torque F at this step (Eq. 10-11)
-    controller(t, sensors, joint)       tau_m (case B) or joint torque (case A), saturated
-    joint.advance(tau_m, dt)            rotor update (Eq. 9); joint torque = F (B) or tau_m (A)
-    saturate the joint torque           (the virtual spring's torque is made by the motor)
-    wall.apply()                        Eq. 13 contact force -> J^T F in qfrc_applied (Eq. 12)
-    record row k                        preallocated arrays: the state at t_k, the torques over [t_k, t_k + dt]
-    mj_step                             the plant; fails loudly on instability
-    wall.measure()                      native contact model only: MuJoCo's contact force
+    mj_step1                  MuJoCo: kinematics and collisions at q_k (the native contacts)
+    read_sensors              encoders: measured q, qd, qdd
+    spring                    deflection, K (Eq. 11) and spring torque F (Eq. 10) at the sensed q
+    controller                trajectory at the selector's time, tau_hat by mj_inverse (Eq. 14),
+                              FF + PD, saturation; tau_ext_est (Eq. 15), g (Eq. 18), detection
+                              (Eq. 17), selector update (Eq. 16, 19)
+    rotor                     rotor update (Eq. 9); joint torque = F (case B) or the command (A)
+    wall                      Eq. 13 force at the deepest arm point, J^T F into qfrc_applied (Eq. 12)
+    mj_step2                  MuJoCo: forces, constraint solve, integration to q_{k+1}
+    check, record row k       fail on a non-finite or exploding state; preallocated arrays
+
+The loop is compiled as a whole by numba (jit.py) and calls MuJoCo's C functions directly
+(mjc.py), so a step costs little more than MuJoCo's own. With NUMBA_DISABLE_JIT=1 the same code
+runs as Python. Row k of the recording holds the state at t_k and the torques over [t_k, t_k + dt].
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
-from .joint import VirtualJoint
-from .plant import Plant
-from .recording import Recording, Signal
-from .sensors import JointSensors
+from . import kernels as K
+from .jit import jit
+from .mjc import mj_comPos, mj_comVel, mj_geomDistance, mj_kinematics, mj_rne, mj_step1, mj_step2
+from .recording import Signal
 
-#: controller(t, sensors, joint, out): writes the motor torque tau_m [Nm] into `out`.
-MotorTorque = Callable[[float, JointSensors, VirtualJoint, np.ndarray], None]
-
-
-def core_signals(n: int) -> list[Signal]:
-    """The signals every run records, for n joints."""
-    return [
-        Signal("t", 1, "s"),
-        Signal("q", n, "rad"),
-        Signal("qd", n, "rad/s"),
-        Signal("theta", n, "rad"),
-        Signal("theta_dot", n, "rad/s"),
-        Signal("deflection", n, "rad"),
-        Signal("K", n, "Nm/rad"),
-        Signal("tau_m", n, "Nm"),
-        Signal("joint_torque", n, "Nm"),
-        Signal("saturated", n, "1"),
-    ]
+#: MuJoCo's bad-acceleration limit (mjMAXVAL): beyond it a state counts as exploded.
+MAX_QACC = 1e10
+#: How far (m) the wall's distance query looks; only penetrations produce force.
+DISTMAX = 0.05
+WALL_NONE, WALL_EQ13, WALL_NATIVE = 0, 1, 2
 
 
-def run(plant: Plant, joint: VirtualJoint, controller: MotorTorque, n_steps: int,
-        sensors: JointSensors | None = None, wall=None, progress: Callable[[int], None] | None = None) -> Recording:
-    """Run `n_steps` physics steps from the plant's and joint's current state; return the recording.
+class Params(NamedTuple):
+    """Everything constant over a run (built by simulation.py)."""
 
-    `controller` may expose ``signals()`` and ``outputs()`` (like the wall) to have its internal
-    signals recorded too. On a SimulationError the recording up to the failing step is attached
-    to the exception as ``.recording``.
-    """
-    n, dt = plant.n, plant.dt
-    if sensors is None:
-        sensors = JointSensors(n, dt)
-        sensors.reset(plant.q, plant.qd)
-    signals = core_signals(n)
-    sources: dict[str, np.ndarray] = {}
-    for part in (controller, wall):
-        if part is not None and hasattr(part, "outputs"):
-            signals += part.signals()
-            sources.update(part.outputs())
-    rec = Recording(signals, n_steps, plant.joint_names)
-    r = rec.data
-    extra = [(r[name], src) for name, src in sources.items()]
-    times = getattr(controller, "time", None)
-    tau_m = np.zeros(n)
-    limit = plant.torque_limit
-    try:
-        for k in range(n_steps):
-            t = plant.time
-            sensors.read(plant.q, plant.qd, plant.qacc)
-            r["t"][k, 0] = t
-            r["q"][k] = plant.q
-            r["qd"][k] = plant.qd
-            r["theta"][k] = joint.theta if joint.flexible else plant.q
-            r["theta_dot"][k] = joint.theta_dot if joint.flexible else plant.qd
-            joint.sense(sensors.q, sensors.qd)
+    dt: float
+    qpos_idx: np.ndarray  # robot joints' qpos addresses
+    dof_idx: np.ndarray  # their dof addresses
+    act_idx: np.ndarray  # their actuators
+    torque_limit: np.ndarray  # [Nm]
+    law: int  # kernels.RIGID / PAPER / CONSTANT / TABLE
+    kmin: np.ndarray
+    kmax: np.ndarray
+    d_low: float
+    d_high: float
+    k_const: np.ndarray
+    table_d: np.ndarray  # TABLE law: deflection grid [rad]
+    table_k: np.ndarray  # TABLE law: K per joint on the grid [Nm/rad]
+    inv_b: np.ndarray  # 1 / rotor inertia
+    rotor_b: np.ndarray  # rotor inertia B (feedforward B qdd_d)
+    id_armature: np.ndarray  # the case's joint armature (tau_hat's armature term)
+    open_loop: int  # 1: tau_m from tau_table, no controller
+    tau_table: np.ndarray  # (n_steps, n) open-loop motor torques
+    q0: np.ndarray
+    delta: np.ndarray
+    t_final: float
+    c: np.ndarray  # time scaling s, s', s'' coefficients
+    c1: np.ndarray
+    c2: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    feedforward: int
+    defl_capacity: np.ndarray  # (n,) the spring's torque capacity [Nm]
+    defl_defl: np.ndarray  # (n, N) the deflection carrying torque i / (N - 1) * capacity
+    threshold: float
+    mapping: int
+    detect: int
+    resolution: float
+    wall: int  # WALL_NONE / WALL_EQ13 / WALL_NATIVE
+    ks: float
+    damping: float
+    wall_geom: int
+    wall_center: np.ndarray
+    wall_rot: np.ndarray
+    wall_half: np.ndarray
+    arm_geoms: np.ndarray
+    geom_body: np.ndarray
+    geom_half_len: np.ndarray
+    geom_radius: np.ndarray
+    reach: float  # an upper bound on |p - anchor| over arm points p and joint anchors [m]
+    affects: np.ndarray  # (nbody, nv): dof j moves body b
+    dof_jnt: np.ndarray
+    dof_slide: np.ndarray  # 1 for slide dofs, 0 for hinges
+    sensor_adr: int  # native contact sensor address in sensordata
 
-            controller(t, sensors, joint, tau_m)
-            sat = np.abs(tau_m) > limit
-            np.clip(tau_m, -limit, limit, out=tau_m)
-            joint.advance(tau_m, dt, plant.joint_torque)
-            sat |= np.abs(plant.joint_torque) > limit
-            np.clip(plant.joint_torque, -limit, limit, out=plant.joint_torque)
-            if wall is not None:
-                wall.apply()
 
-            r["deflection"][k] = joint.deflection if joint.flexible else 0.0
-            r["K"][k] = joint.stiffness
-            r["tau_m"][k] = tau_m
-            r["joint_torque"][k] = plant.joint_torque
-            r["saturated"][k] = sat
-            if times is not None:
-                r["t_i1"][k, 0], r["t_i2"][k, 0], r["t_interp"][k, 0] = times
-                r["detected"][k, 0] = controller.detected
-            rec.length = k + 1
-            plant.step()
-            if wall is not None and wall.native:
-                wall.measure()
-            for dest, src in extra:
-                dest[k] = src
-            if progress is not None:
-                progress(k)
-    except Exception as exc:
-        exc.recording = rec  # type: ignore[attr-defined]
-        raise
-    return rec
+class Views(NamedTuple):
+    """numpy views of MjData arrays (fixed addresses for the life of the data)."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc: np.ndarray
+    ctrl: np.ndarray
+    qfrc_applied: np.ndarray
+    qfrc_constraint: np.ndarray
+    geom_xpos: np.ndarray
+    geom_xmat: np.ndarray
+    xaxis: np.ndarray
+    xanchor: np.ndarray
+    sensordata: np.ndarray
+    id_qpos: np.ndarray
+    id_qvel: np.ndarray
+    id_qacc: np.ndarray
+    id_qfrc_inverse: np.ndarray  # scratch for mj_rne's result (nv)
+
+
+#: Recorded per-step vectors, in the recording's column order after the head (t, q, qd, theta,
+#: theta_dot): they live in one contiguous array, so that recording a step is one copy.
+FRAME = (("defl", "deflection", "rad"), ("K", "K", "Nm/rad"), ("tau_m", "tau_m", "Nm"),
+         ("jt", "joint_torque", "Nm"), ("sat", "saturated", "1"), ("q_d", "q_d", "rad"), ("qd_d", "qd_d", "rad/s"),
+         ("qdd_d", "qdd_d", "rad/s^2"), ("theta_d", "theta_d", "rad"), ("tau_hat", "tau_hat", "Nm"),
+         ("tau_meas", "tau_measured", "Nm"), ("tau_ext", "tau_ext_est", "Nm"), ("g", "g", "1"),
+         ("cmd_sat", "command_saturated", "1"), ("jtf", "jtf", "Nm"))
+#: Then the scalars and 3-vectors, in this order: (state field, [(signal, width, unit), ...]).
+FRAME_TAIL = (("times", [("t_i1", 1, "s"), ("t_i2", 1, "s"), ("t_interp", 1, "s"), ("detected", 1, "1")]),
+              ("force", [("contact_force", 3, "N")]), ("point", [("contact_point", 3, "m")]),
+              ("normal", [("contact_normal", 3, "1")]),
+              ("scal", [("contact_force_norm", 1, "N"), ("penetration", 1, "m"), ("n_contacts", 1, "1"),
+                        ("contact_body", 1, "id")]))
+SCRATCH = ("q_true", "qd_true", "qacc_true", "q", "qd", "qdd", "q_prev", "qd_prev", "theta", "theta_dot",
+           "theta_k", "theta_dot_k", "spring", "u", "dload")
+
+
+class State(NamedTuple):
+    """Mutable per-step arrays, preallocated (n: robot joints). The recorded ones are views of `frame`."""
+
+    frame: np.ndarray  # everything recorded after the head, contiguous
+    q_true: np.ndarray  # MuJoCo's state, before the sensors
+    qd_true: np.ndarray
+    qacc_true: np.ndarray
+    q: np.ndarray  # measured
+    qd: np.ndarray
+    qdd: np.ndarray
+    q_prev: np.ndarray
+    qd_prev: np.ndarray
+    theta: np.ndarray  # rotor
+    theta_dot: np.ndarray
+    theta_k: np.ndarray  # the rotor state at the start of the step, for the record
+    theta_dot_k: np.ndarray
+    spring: np.ndarray  # spring torque F
+    u: np.ndarray  # unsaturated command
+    dload: np.ndarray  # deflection that carries tau_hat
+    defl: np.ndarray
+    K: np.ndarray
+    tau_m: np.ndarray
+    jt: np.ndarray  # joint torque written to the actuators
+    sat: np.ndarray
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+    theta_d: np.ndarray
+    tau_hat: np.ndarray
+    tau_meas: np.ndarray
+    tau_ext: np.ndarray
+    g: np.ndarray
+    cmd_sat: np.ndarray
+    jtf: np.ndarray
+    times: np.ndarray  # t_i1, t_i2, t_interp, detected
+    force: np.ndarray  # contact force on the arm (3)
+    point: np.ndarray
+    normal: np.ndarray
+    scal: np.ndarray  # force norm, penetration, contacts, body
+    sel: np.ndarray  # int64 selector state (kernels.N1 ...)
+    fromto: np.ndarray
+    best: np.ndarray  # fromto of the deepest geom
+    grad: np.ndarray
+    bound: np.ndarray  # broad-phase penetration bound per arm geom
+    clear: np.ndarray  # distance each arm geom is known to keep from the wall
+    memo: np.ndarray  # interpolation time and rate of the last tau_hat
+    qfrc: np.ndarray  # (nv,)
+
+
+def new_state(n: int, nv: int, n_geoms: int = 0) -> State:
+    sizes = [n] * len(FRAME) + [sum(w for _, w, _ in parts) for _, parts in FRAME_TAIL]
+    frame = np.zeros(sum(sizes))
+    views, c = {}, 0
+    for (field, _, _), size in zip(FRAME + tuple((f, None, None) for f, _ in FRAME_TAIL), sizes, strict=True):
+        views[field] = frame[c:c + size]
+        c += size
+    views["scal"][3] = -1.0
+    return State(frame=frame, **{name: np.zeros(n) for name in SCRATCH}, **views, sel=np.zeros(8, dtype=np.int64),
+                 fromto=np.zeros(6), best=np.zeros(6), grad=np.zeros(3), bound=np.zeros(max(n_geoms, 1)),
+                 clear=np.zeros(max(n_geoms, 1)), memo=np.full(2, -1.0), qfrc=np.zeros(nv))
+
+
+def signals(n: int) -> list[Signal]:
+    """The recording's columns: the head, then the frame in order."""
+    head = [Signal("t", 1, "s"), Signal("q", n, "rad"), Signal("qd", n, "rad/s"), Signal("theta", n, "rad"),
+            Signal("theta_dot", n, "rad/s")]
+    body = [Signal(name, n, unit) for _, name, unit in FRAME]
+    tail = [Signal(name, w, unit) for _, parts in FRAME_TAIL for name, w, unit in parts]
+    return head + body + tail
+
+
+@jit
+def record_row(row, t, P, V, head_theta, head_theta_dot, S):
+    """Row k: t, q, qd, theta, theta_dot at the start of the step (head_*), then the frame."""
+    row[0] = t
+    n = S.q.shape[0]
+    flexible = P.law != K.RIGID
+    for i in range(n):
+        row[1 + i] = S.q_true[i]
+        row[1 + n + i] = S.qd_true[i]
+        row[1 + 2 * n + i] = head_theta[i] if flexible else S.q_true[i]
+        row[1 + 3 * n + i] = head_theta_dot[i] if flexible else S.qd_true[i]
+    row[1 + 4 * n:] = S.frame
+
+
+@jit
+def wall_eq13(mp, dp, P, V, S):
+    """Eq. 13 at the deepest point of all arm geoms in the wall; J^T F into qfrc_applied (Eq. 12)."""
+    S.force[:] = 0.0
+    S.scal[:] = 0.0
+    S.scal[3] = -1.0
+    S.point[:] = np.nan
+    S.normal[:] = 0.0
+    S.jtf[:] = 0.0
+    V.qfrc_applied[:] = 0.0
+    # Broad phase: an upper bound on each geom's penetration (kernels.penetration_bound); then MuJoCo's
+    # narrow phase for the candidates, most promising first, until no other can be deeper.
+    # A geom known to be at least `clear` metres from the wall is skipped until the arm could have
+    # moved that far: no point moves more than reach * dt * sum |qd| in a step (exact for the
+    # semi-implicit integrators, whose q_{k+1} = q_k + dt qd_{k+1}).
+    budget = 0.0
+    for j in range(V.qvel.shape[0]):
+        budget += abs(V.qvel[j])
+    budget *= P.reach * P.dt
+    bound = S.bound[:P.arm_geoms.shape[0]]
+    for i in range(P.arm_geoms.shape[0]):
+        S.clear[i] -= budget
+        if S.clear[i] > 0.0:
+            bound[i] = -S.clear[i]
+            continue
+        g = P.arm_geoms[i]
+        xm = V.geom_xmat[g]
+        bound[i] = K.penetration_bound(V.geom_xpos[g], (xm[2], xm[5], xm[8]), P.geom_half_len[i],
+                                       P.geom_radius[i], P.wall_center, P.wall_rot, P.wall_half)
+        S.clear[i] = -bound[i] if bound[i] < 0.0 else 0.0
+    deepest, best_geom = 0.0, -1
+    while bound.shape[0] > 0:
+        i = np.argmax(bound)
+        if bound[i] <= deepest:
+            break
+        bound[i] = -1.0
+        dist = mj_geomDistance(mp, dp, P.arm_geoms[i], P.wall_geom, DISTMAX, S.fromto.ctypes.data)
+        if -dist > deepest:
+            deepest, best_geom = -dist, i
+            S.best[:] = S.fromto
+    if best_geom < 0:
+        return
+    # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
+    sa = abs(K.box_sdf(S.best[0:3], P.wall_center, P.wall_rot, P.wall_half, S.grad))
+    sb = abs(K.box_sdf(S.best[3:6], P.wall_center, P.wall_rot, P.wall_half, S.grad))
+    arm = S.best[3:6] if sa < sb else S.best[0:3]
+    K.box_sdf(arm, P.wall_center, P.wall_rot, P.wall_half, S.normal)
+    for r in range(3):
+        S.point[r] = arm[r] + 0.5 * deepest * S.normal[r]  # midway between the deepest point and the surface
+    body = P.geom_body[best_geom]
+    v0, v1, v2 = K.point_velocity(S.point, body, P.affects, P.dof_jnt, P.dof_slide, V.xaxis, V.xanchor, V.qvel)
+    v_pen = -(S.normal[0] * v0 + S.normal[1] * v1 + S.normal[2] * v2)
+    f = max(P.ks * deepest + P.damping * v_pen, 0.0)
+    for r in range(3):
+        S.force[r] = f * S.normal[r]
+    K.point_jacobian_t(S.point, body, P.affects, P.dof_jnt, P.dof_slide, V.xaxis, V.xanchor, S.force, S.qfrc)
+    V.qfrc_applied[:] = S.qfrc
+    for i in range(P.dof_idx.shape[0]):
+        S.jtf[i] = S.qfrc[P.dof_idx[i]]
+    S.scal[0] = f
+    S.scal[1] = deepest
+    S.scal[2] = 1.0  # the deepest geom (others may touch too; only the deepest is narrow-phased for sure)
+    S.scal[3] = body
+
+
+@jit
+def wall_native(P, V, S):
+    """After mj_step2: MuJoCo's soft-contact force on the arm from the scene's contact sensor
+    (found, net force on the wall, torque, dist, centroid, normal); J^T F is qfrc_constraint."""
+    a = P.sensor_adr
+    found = V.sensordata[a]
+    S.scal[2] = found
+    S.scal[3] = -1.0
+    for r in range(3):
+        S.force[r] = -V.sensordata[a + 1 + r] if found > 0 else 0.0  # the sensor gives the force on the wall
+        S.point[r] = V.sensordata[a + 8 + r] if found > 0 else np.nan
+        S.normal[r] = -V.sensordata[a + 11 + r] if found > 0 else 0.0
+    S.scal[0] = np.sqrt(S.force[0] ** 2 + S.force[1] ** 2 + S.force[2] ** 2)
+    S.scal[1] = max(-V.sensordata[a + 7], 0.0) if found > 0 else 0.0
+    for i in range(P.dof_idx.shape[0]):
+        S.jtf[i] = V.qfrc_constraint[P.dof_idx[i]] if found > 0 else 0.0
+
+
+@jit
+def control(mp_id, dp_id, P, V, S):
+    """The control unit: desired state, tau_hat (Eq. 14), FF + PD, saturation, estimator, selector."""
+    n = S.q.shape[0]
+    t_i, rate = K.selector_time(S.sel, P.dt)
+    S.times[0], S.times[1], S.times[2] = S.sel[K.N1] * P.dt, S.sel[K.N2] * P.dt, t_i
+    K.trajectory(t_i, rate, P.t_final, P.q0, P.delta, P.c, P.c1, P.c2, S.q_d, S.qd_d, S.qdd_d)
+    if t_i != S.memo[0] or rate != S.memo[1]:  # the desired state changed (not while frozen)
+        S.memo[0], S.memo[1] = t_i, rate
+        for i in range(n):
+            V.id_qpos[P.qpos_idx[i]] = S.q_d[i]
+            V.id_qvel[P.dof_idx[i]] = S.qd_d[i]
+            V.id_qacc[P.dof_idx[i]] = S.qdd_d[i]
+        # Eq. 14 by MuJoCo's recursive Newton-Euler, M(q_d) qdd_d + C(q_d, qd_d) qd_d + g(q_d) (what
+        # mj_inverse gives on this contact-free, passive-free copy, without its mass matrix and constraint
+        # stages), plus the armature's share.
+        mj_kinematics(mp_id, dp_id)
+        mj_comPos(mp_id, dp_id)
+        mj_comVel(mp_id, dp_id)
+        mj_rne(mp_id, dp_id, 1, V.id_qfrc_inverse.ctypes.data)
+        for i in range(n):
+            S.tau_hat[i] = V.id_qfrc_inverse[P.dof_idx[i]] + P.id_armature[i] * S.qdd_d[i]
+    flexible = P.law != K.RIGID
+    if flexible:
+        K.static_deflection(S.tau_hat, P.defl_capacity, P.defl_defl, S.dload)
+    for i in range(n):
+        ff = S.tau_hat[i] if P.feedforward else 0.0
+        if flexible:  # case B: on the rotor, towards q_d plus the deflection that carries tau_hat
+            S.theta_d[i] = S.q_d[i] + S.dload[i]
+            S.u[i] = ff + P.kp[i] * (S.theta_d[i] - S.theta[i]) + P.kd[i] * (S.qd_d[i] - S.theta_dot[i])
+            if P.feedforward:
+                S.u[i] += P.rotor_b[i] * S.qdd_d[i]
+        else:  # case A: on the joint
+            S.theta_d[i] = S.q_d[i]
+            S.u[i] = ff + P.kp[i] * (S.q_d[i] - S.q[i]) + P.kd[i] * (S.qd_d[i] - S.qd[i])
+        S.cmd_sat[i] = 0.0
+        S.tau_m[i] = S.u[i]
+    K.saturate(S.tau_m, P.torque_limit, S.cmd_sat)
+    # Measured joint torque: the command (A) or the spring torque F at this step (B); Eq. 15, 18, 17.
+    detected = False
+    for i in range(n):
+        S.tau_meas[i] = S.spring[i] if flexible else S.tau_m[i]
+        S.tau_ext[i] = S.tau_meas[i] - S.tau_hat[i]
+    K.map_torque(S.tau_ext, P.torque_limit, P.mapping, S.g)
+    if P.detect:
+        for i in range(n):
+            if S.g[i] >= P.threshold:
+                detected = True
+    S.times[3] = 1.0 if detected else 0.0
+    K.selector_update(S.sel, detected)
+
+
+@jit
+def run_steps(mp, dp, mp_id, dp_id, k0, k1, P, V, S, rec):
+    """Steps k0..k1-1 of a run. Returns -1, or the step at which the state became non-finite or exploded."""
+    n = S.q.shape[0]
+    flexible = P.law != K.RIGID
+    for k in range(k0, k1):
+        mj_step1(mp, dp)
+        t = k * P.dt
+        for i in range(n):
+            S.q_true[i] = V.qpos[P.qpos_idx[i]]
+            S.qd_true[i] = V.qvel[P.dof_idx[i]]
+            S.qacc_true[i] = V.qacc[P.dof_idx[i]]
+            S.theta_k[i] = S.theta[i]
+            S.theta_dot_k[i] = S.theta_dot[i]
+        K.read_sensors(P.resolution, P.dt, S.q_true, S.qd_true, S.qacc_true, S.q, S.qd, S.qdd, S.q_prev, S.qd_prev)
+        # The virtual spring at the sensed state (Eq. 10-11).
+        if flexible:
+            for i in range(n):
+                S.defl[i] = S.theta[i] - S.q[i]
+            K.stiffness(P.law, S.defl, P.kmin, P.kmax, P.d_low, P.d_high, P.k_const, P.table_d, P.table_k, S.K)
+            for i in range(n):
+                S.spring[i] = S.K[i] * S.defl[i]
+        else:
+            for i in range(n):
+                S.K[i] = np.inf
+        # The command: the paper's control unit, or a given motor-torque program.
+        if P.open_loop:
+            for i in range(n):
+                S.tau_m[i] = P.tau_table[k, i]
+                S.cmd_sat[i] = 0.0
+            K.saturate(S.tau_m, P.torque_limit, S.cmd_sat)
+        else:
+            control(mp_id, dp_id, P, V, S)
+        # The rotor (Eq. 9) and the joint torque, saturated: the virtual spring's torque is the motor's.
+        for i in range(n):
+            S.sat[i] = S.cmd_sat[i]
+        if flexible:
+            K.rotor_step(S.theta, S.theta_dot, S.tau_m, S.spring, P.inv_b, P.dt)
+            for i in range(n):
+                S.jt[i] = S.spring[i]
+        else:
+            for i in range(n):
+                S.jt[i] = S.tau_m[i]
+                S.spring[i] = S.tau_m[i]
+        K.saturate(S.jt, P.torque_limit, S.sat)
+        for i in range(n):
+            V.ctrl[P.act_idx[i]] = S.jt[i]
+        if P.wall == WALL_EQ13:
+            wall_eq13(mp, dp, P, V, S)
+        mj_step2(mp, dp)
+        if P.wall == WALL_NATIVE:
+            wall_native(P, V, S)
+        record_row(rec[k], t, P, V, S.theta_k, S.theta_dot_k, S)
+        for i in range(V.qpos.shape[0]):
+            if not np.isfinite(V.qpos[i]):
+                return k
+        for i in range(V.qvel.shape[0]):
+            if not (np.isfinite(V.qvel[i]) and abs(V.qacc[i]) < MAX_QACC):
+                return k
+    return -1

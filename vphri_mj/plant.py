@@ -1,8 +1,8 @@
-"""The plant: a MuJoCo model and its data, stepped with the joint torques the loop writes.
+"""The plant: a MuJoCo model, its data and the robot's index arrays.
 
 It owns the physics only: it does not know about the controller. MuJoCo's automatic reset on
-instability is switched off (mjDSBL_AUTORESET) and any bad-qacc warning, or a non-finite
-state, raises SimulationError instead.
+instability is switched off (mjDSBL_AUTORESET): loop.py stops a run whose state turns non-finite
+or explodes, and simulation.py raises SimulationError for it.
 """
 
 from __future__ import annotations
@@ -12,14 +12,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from .errors import SimulationError
 from .naming import JOINT_NAMES, actuator_ids, joint_dofs, joint_qpos
-
-_FATAL_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-)
 
 
 class Plant:
@@ -61,19 +54,3 @@ class Plant:
         self.q[:] = self.data.qpos[self.qpos_idx]
         self.qd[:] = self.data.qvel[self.dof_idx]
         self.qacc[:] = self.data.qacc[self.dof_idx]
-
-    def step(self) -> None:
-        """Write joint_torque to the actuators, mj_step, and fail loudly on instability."""
-        self.data.ctrl[self.act_idx] = self.joint_torque
-        mujoco.mj_step(self.model, self.data)
-        for w in _FATAL_WARNINGS:
-            if self.data.warning[w].number:
-                raise SimulationError(
-                    f"MuJoCo warning {mujoco.mjtWarning(w).name} at t = {self.data.time:.4f} s "
-                    f"(dof {self.data.warning[w].lastinfo}): the simulation went unstable; "
-                    "try a smaller timestep or a softer spring/wall"
-                )
-        self._read_state()
-        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.qd))):
-            raise SimulationError(f"non-finite joint state at t = {self.data.time:.4f} s: q = {self.q}, "
-                                  f"qd = {self.qd}; try a smaller timestep")

@@ -1,4 +1,4 @@
-"""Preallocated time-series recording: one array per signal, units alongside."""
+"""Preallocated time-series recording: one (n_steps, columns) array, a view per signal, units alongside."""
 
 from __future__ import annotations
 
@@ -17,11 +17,16 @@ class Signal:
 
 
 class Recording:
-    """Arrays of shape (n_steps, width) per signal, written row by row by the loop."""
+    """Row k of ``array`` is step k; ``data[name]`` is the (n_steps, width) view of one signal."""
 
     def __init__(self, signals: list[Signal], n_steps: int, joint_names: tuple[str, ...] = ()):
         self.signals = {s.name: s for s in signals}
-        self.data = {s.name: np.full((n_steps, s.width), np.nan) for s in signals}
+        self.array = np.full((n_steps, sum(s.width for s in signals)), np.nan)
+        self.data: dict[str, np.ndarray] = {}
+        col = 0
+        for s in signals:
+            self.data[s.name] = self.array[:, col:col + s.width]
+            col += s.width
         self.n_steps = n_steps
         self.length = 0
         self.joint_names = joint_names

@@ -8,8 +8,8 @@ spring torque is F = K(d) * d (Eq. 10: K is the secant stiffness, see docs/paper
 - ``CustomStiffness``: any user function of the signed deflection.
 - ``RigidJoint``: no virtual joint at all (the paper's case A).
 
-The per-step math is plain functions over preallocated float arrays (``eq11_stiffness``) so
-that it can be compiled without rewriting.
+The per-step math is in kernels.py (``eq11_stiffness``, ``stiffness``), compiled with the loop;
+these classes hold the parameters and evaluate the same kernels from Python.
 """
 
 from __future__ import annotations
@@ -21,26 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError
+from .kernels import eq11_stiffness
 
 #: Eq. 11's thresholds: 5 and 30 degrees as the paper writes them [rad].
 D_LOW = 0.0873
 D_HIGH = 0.5236
-
-
-def eq11_stiffness(deflection: np.ndarray, kmin: np.ndarray, kmax: np.ndarray,
-                   d_low: float, d_high: float, out: np.ndarray) -> np.ndarray:
-    """Paper Eq. 11 on |deflection|, clamped to [kmin, kmax]; writes and returns `out`."""
-    for i in range(deflection.shape[0]):
-        a = abs(deflection[i])
-        if a < d_low:
-            k = kmax[i]
-        elif a > d_high:
-            k = kmin[i]
-        else:
-            k = kmin[i] * math.sin(4.0 * a) + kmax[i] * math.cos(3.0 * a)
-            k = min(max(k, kmin[i]), kmax[i])
-        out[i] = k
-    return out
 
 
 def _vector(name: str, value: float | Sequence[float], n: int) -> np.ndarray:
@@ -72,12 +57,14 @@ class StiffnessLaw:
         d = np.atleast_1d(np.asarray(deflection, dtype=float))
         return self(d) * d
 
+    def grid(self, d: np.ndarray, n_joints: int) -> np.ndarray:
+        """K at each deflection of `d` for every joint: shape (n_joints, d.size) [Nm/rad]."""
+        return np.stack([self(np.full(n_joints, x)) for x in d], axis=1)
+
     def torque_capacity(self, n_joints: int, d_max: float = math.pi, samples: int = 20001) -> np.ndarray:
         """max over 0 <= d <= d_max of K(d) d per joint [Nm]: the most torque the spring can pass."""
-        best = np.zeros(n_joints)
-        for d in np.linspace(0.0, d_max, samples):
-            np.maximum(best, self.torque(np.full(n_joints, d)), out=best)
-        return best
+        d = np.linspace(0.0, d_max, samples)
+        return np.max(self.grid(d, n_joints) * d, axis=1)
 
 
 @dataclass(frozen=True)
@@ -118,6 +105,14 @@ class PaperStiffness(StiffnessLaw):
             kmax = np.broadcast_to(kmax, deflection.shape) if kmax.size == 1 else kmax
         return eq11_stiffness(deflection, kmin, kmax, self.d_low, self.d_high, out)
 
+    def grid(self, d: np.ndarray, n_joints: int) -> np.ndarray:
+        kmin = np.broadcast_to(self._kmin, (n_joints,)) if self._kmin.size == 1 else self._kmin
+        kmax = np.broadcast_to(self._kmax, (n_joints,)) if self._kmax.size == 1 else self._kmax
+        flat = np.tile(np.asarray(d, float), n_joints)
+        out = np.empty_like(flat)
+        eq11_stiffness(flat, np.repeat(kmin, d.size), np.repeat(kmax, d.size), self.d_low, self.d_high, out)
+        return out.reshape(n_joints, d.size)
+
     def breakpoint_jumps(self) -> dict[str, np.ndarray]:
         """K just past each breakpoint minus K just before it, per joint [Nm/rad], before clamping."""
         kmin, kmax = self._kmin, self._kmax
@@ -142,6 +137,10 @@ class ConstantStiffness(StiffnessLaw):
     def evaluate(self, deflection: np.ndarray, out: np.ndarray) -> np.ndarray:
         out[:] = self._k if self._k.size == deflection.size else self._k[0]
         return out
+
+    def grid(self, d: np.ndarray, n_joints: int) -> np.ndarray:
+        k = np.broadcast_to(self._k, (n_joints,))
+        return np.repeat(k[:, None], np.asarray(d).size, axis=1)
 
 
 @dataclass(frozen=True)
@@ -178,3 +177,6 @@ class RigidJoint(StiffnessLaw):
 
     def torque_capacity(self, n_joints: int, d_max: float = math.pi, samples: int = 20001) -> np.ndarray:
         return np.full(n_joints, np.inf)
+
+    def grid(self, d: np.ndarray, n_joints: int) -> np.ndarray:
+        return np.full((n_joints, np.asarray(d).size), np.inf)

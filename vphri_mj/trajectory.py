@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels as K
 from .errors import ConfigError
 
 #: Coefficients of s(t) = sum c_i t^i, i = 0..order.
@@ -38,33 +39,41 @@ def time_scaling(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 class PolynomialTrajectory:
-    """q_d, qd_d, qdd_d at an interpolation time t in [0, T_f]; constant outside."""
+    """q_d, qd_d, qdd_d at an interpolation time t in [0, T_f]; constant outside (kernels.trajectory)."""
 
     def __init__(self, q0, qf, t_final: float, order: int = 6):
         self.q0 = np.asarray(q0, dtype=float)
         self.delta = np.asarray(qf, dtype=float) - self.q0
         self.t_final = float(t_final)
-        self._c, self._c1, self._c2 = time_scaling(order)
+        self.c, self.c1, self.c2 = time_scaling(order)
         self.order = order
 
     def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, rate: float = 1.0) -> None:
         """Write q_d, qd_d, qdd_d at interpolation time t, advancing at `rate` s per s (0 when frozen)."""
-        tau = min(max(t / self.t_final, 0.0), 1.0)
-        pv = np.polynomial.polynomial.polyval
-        s, s1, s2 = pv(tau, self._c), pv(tau, self._c1), pv(tau, self._c2)
-        inside = 0.0 < t < self.t_final
-        q[:] = self.q0 + s * self.delta
-        qd[:] = (rate * s1 / self.t_final if inside else 0.0) * self.delta
-        qdd[:] = (rate * rate * s2 / self.t_final**2 if inside else 0.0) * self.delta
+        K.trajectory(float(t), float(rate), self.t_final, self.q0, self.delta, self.c, self.c1, self.c2, q, qd, qdd)
 
     def peak_speed(self) -> np.ndarray:
         """max |qd_d| per joint [rad/s]."""
         tau = np.linspace(0, 1, 2001)
-        return np.max(np.abs(np.polynomial.polynomial.polyval(tau, self._c1))) * np.abs(self.delta) / self.t_final
+        return np.max(np.abs(np.polynomial.polynomial.polyval(tau, self.c1))) * np.abs(self.delta) / self.t_final
+
+
+REACTIONS = {"freeze": K.FREEZE, "freeze-release": K.FREEZE_RELEASE, "none": K.NONE}
+
+
+def selector_state(dt: float, t_final: float, reaction: str = "freeze", release_hold: float = 0.0) -> np.ndarray:
+    """The selector's state array for kernels.selector_update (whole steps)."""
+    sel = np.zeros(8, dtype=np.int64)
+    sel[K.FS] = 1
+    sel[K.HOLD] = int(round(release_hold / dt))
+    sel[K.NFINAL] = int(round(t_final / dt))
+    sel[K.REACTION] = REACTIONS[reaction]
+    return sel
 
 
 class TimeSelector:
-    """Eq. 16-19 in whole steps. ``update(detected)`` once per step; ``time`` is the interpolation time.
+    """Eq. 16-19 in whole steps (kernels.selector_update). ``update(detected)`` once per step; ``time``
+    is the interpolation time.
 
     reaction: "freeze" (fs = 0 for good after the first detection: the paper's "t_i1 is always
     constant ... during and after the impact"), "freeze-release" (fs = 0 while detected and until
@@ -74,49 +83,24 @@ class TimeSelector:
 
     def __init__(self, dt: float, t_final: float, reaction: str = "freeze", release_hold: float = 0.0):
         self.dt = dt
-        self.n_final = int(round(t_final / dt))
-        self.reaction = reaction
-        self.hold_steps = int(round(release_hold / dt))
-        self.n1 = 0  # t_i1 in steps
-        self.n2 = 0  # t_i2 in steps
-        self.fs = 1
-        self.latched = False
-        self._quiet = 0
+        self.sel = selector_state(dt, t_final, reaction, release_hold)
 
     @property
     def t_i1(self) -> float:
-        return self.n1 * self.dt
+        return int(self.sel[K.N1]) * self.dt
 
     @property
     def t_i2(self) -> float:
-        return self.n2 * self.dt
+        return int(self.sel[K.N2]) * self.dt
 
     @property
     def time(self) -> float:
         """The interpolation time the strategy selector picks."""
-        return self.t_i2 if self.n1 == self.n2 else self.t_i1
+        return K.selector_time(self.sel, self.dt)[0]
 
     @property
     def rate(self) -> float:
-        """d(interpolation time)/dt over the current step: fs, or 0 past T_f."""
-        return float(self.fs) if self.n1 < self.n_final else 0.0
+        return K.selector_time(self.sel, self.dt)[1]
 
     def update(self, detected: bool) -> None:
-        """Advance one step given this step's detection flag (Eq. 17)."""
-        if self.reaction == "none":
-            fs = 1
-        elif self.reaction == "freeze":
-            self.latched = self.latched or detected
-            fs = 0 if self.latched else 1
-        else:
-            if detected:
-                self._quiet = 0
-                self.latched = True
-            elif self.latched:
-                self._quiet += 1
-                if self._quiet >= self.hold_steps:
-                    self.latched = False
-            fs = 0 if self.latched else 1
-        self.fs = fs
-        self.n1 = min(self.n1 + fs, self.n_final)
-        self.n2 = min(self.n2 + 1, self.n_final)
+        K.selector_update(self.sel, bool(detected))

@@ -1,4 +1,4 @@
-"""The wall and the first estimator (paper Eq. 12-13).
+"""The wall and the first estimator (paper Eq. 12-13): setting the wall up for the loop.
 
 MuJoCo's collision engine (mj_geomDistance: the narrow phase) finds, for every arm collision geom,
 its deepest point in the wall box and the penetration depth. The wall is one spring-damper, as in
@@ -12,7 +12,8 @@ with Ks [N/m] and D [N s/m] literal values, applied at the contact point through
 Jacobian (tau_ext = J^T F, Eq. 12) as a generalized force (qfrc_applied). These contacts never
 enter MuJoCo's constraint solver (the wall's conaffinity is 0 then). ``contact_model = "native"``
 instead lets MuJoCo's soft contact act (solref/solimp of the "wall" default class in scene.xml)
-and only measures its force. docs/paper-notes.md explains why the two differ.
+and measures its force with the scene's contact sensor. The per-step code is loop.wall_eq13 and
+loop.wall_native; docs/paper-notes.md explains why the two differ.
 """
 
 from __future__ import annotations
@@ -21,24 +22,14 @@ import mujoco
 import numpy as np
 
 from .config import WallConfig
+from .errors import ConfigError
 from .naming import object_id
-from .recording import Signal
-
-#: How far from the wall (m) the distance query looks; only penetrations produce force.
-_DISTMAX = 0.05
 
 
 def _euler_to_quat(euler) -> np.ndarray:
     quat = np.zeros(4)
     mujoco.mju_euler2Quat(quat, np.asarray(euler, float), "xyz")
     return quat
-
-
-def arm_collision_geoms(model: mujoco.MjModel, wall_geom: int) -> list[int]:
-    """Geoms that can touch the wall: collision geoms (contype != 0) on moving bodies."""
-    wall_body = model.geom_bodyid[wall_geom]
-    return [g for g in range(model.ngeom)
-            if model.geom_contype[g] and model.geom_bodyid[g] != wall_body and _moves(model, model.geom_bodyid[g])]
 
 
 def _moves(model: mujoco.MjModel, body: int) -> bool:
@@ -49,11 +40,20 @@ def _moves(model: mujoco.MjModel, body: int) -> bool:
     return False
 
 
+def arm_collision_geoms(model: mujoco.MjModel, wall_geom: int) -> list[int]:
+    """Geoms that can touch the wall: collision geoms (contype != 0) on moving bodies."""
+    wall_body = model.geom_bodyid[wall_geom]
+    return [g for g in range(model.ngeom)
+            if model.geom_contype[g] and model.geom_bodyid[g] != wall_body and _moves(model, model.geom_bodyid[g])]
+
+
 def place_wall(model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig) -> int:
     """Move and size the wall (a mocap body) as the config says; return the wall geom id."""
     body = object_id(model, "body", "wall")
     geom = object_id(model, "geom", "wall")
     mocap = model.body_mocapid[body]
+    if mocap < 0:
+        raise ConfigError("model: the body 'wall' must be a mocap body (static, movable from Python)")
     # The model's body pose too, so that mj_resetData (which resets mocap poses) keeps it.
     model.body_pos[body] = cfg.pos
     model.body_quat[body] = _euler_to_quat(cfg.euler)
@@ -69,145 +69,82 @@ def place_wall(model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig) -> i
     return geom
 
 
-class Wall:
-    """Contact force between the arm and the wall, its joint-space image and the penetration."""
+def native_sensor(model: mujoco.MjModel) -> int:
+    """sensordata address of the scene's arm-wall contact sensor (reduce="netforce", data="found force
+    torque dist pos normal"), needed by contact_model = "native"."""
+    wall = object_id(model, "body", "wall")
+    for s in range(model.nsensor):
+        if model.sensor_type[s] == mujoco.mjtSensor.mjSENS_CONTACT and model.sensor_dim[s] == 14 and (
+                model.sensor_refid[s] == wall or model.sensor_objid[s] == wall):
+            return int(model.sensor_adr[s])
+    raise ConfigError("wall.contact_model = 'native' needs a contact sensor between the arm and the body 'wall' "
+                      '(<contact subtree1="base" body2="wall" data="found force torque dist pos normal" '
+                      'reduce="netforce" num="1"/>), as models/scene.xml has')
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig, dof_idx: np.ndarray):
-        self.model, self.data, self.cfg = model, data, cfg
+
+class WallSetup:
+    """What the loop's wall code needs, computed once: the wall pose, the arm geoms and their
+    bounding capsules, and which dofs move which body (for the point Jacobian)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig):
+        self.cfg = cfg
         self.geom = place_wall(model, data, cfg)
-        self.arm_geoms = arm_collision_geoms(model, self.geom)
-        self.dof_idx = dof_idx
-        self.enabled = cfg.enabled
-        self.native = cfg.contact_model == "native"
-        self.ks, self.damping = cfg.stiffness, cfg.damping
-        body = model.geom_bodyid[self.geom]
-        self._center = lambda: data.xpos[body]
-        self._rot = lambda: data.xmat[body].reshape(3, 3)
+        mujoco.mj_kinematics(model, data)
+        self.center = data.geom_xpos[self.geom].copy()
+        self.rot = data.geom_xmat[self.geom].copy()
         self.half = np.asarray(cfg.size, float)
-        self._jacp = np.zeros((3, model.nv))
-        self._fromto = np.zeros(6)
-        self._qfrc = np.zeros(model.nv)
-        n = len(dof_idx)
-        # Outputs, recorded by the loop.
-        self.force = np.zeros(3)  # total force on the arm [N], world frame
-        self.force_norm = np.zeros(1)
-        self.jtf = np.zeros(n)  # J^T F on the robot joints [Nm]
-        self.penetration = np.zeros(1)  # deepest penetration [m]
-        self.contact_point = np.full(3, np.nan)  # contact point of the largest force [m]
-        self.normal = np.zeros(3)  # outward wall normal at that point
-        self.n_contacts = np.zeros(1)
-        self.contact_body = np.full(1, -1.0)  # body id of the arm at that point
-
-    def signals(self) -> list[Signal]:
-        n = len(self.dof_idx)
-        return [Signal("contact_force", 3, "N"), Signal("contact_force_norm", 1, "N"), Signal("jtf", n, "Nm"),
-                Signal("penetration", 1, "m"), Signal("contact_point", 3, "m"), Signal("contact_normal", 3, "1"),
-                Signal("n_contacts", 1, "1"), Signal("contact_body", 1, "id")]
-
-    def outputs(self) -> dict[str, np.ndarray]:
-        return {"contact_force": self.force, "contact_force_norm": self.force_norm, "jtf": self.jtf,
-                "penetration": self.penetration, "contact_point": self.contact_point,
-                "contact_normal": self.normal, "n_contacts": self.n_contacts, "contact_body": self.contact_body}
-
-    def _box_sdf(self, p: np.ndarray) -> tuple[float, np.ndarray]:
-        """Signed distance of p to the wall box and its outward gradient (world frame)."""
-        rot = self._rot()
-        local = rot.T @ (p - self._center())
-        q = np.abs(local) - self.half
-        if np.all(q <= 0):  # inside: the nearest face
-            axis = int(np.argmax(q))
-            grad = np.zeros(3)
-            grad[axis] = np.sign(local[axis]) or 1.0
-            return float(q[axis]), rot @ grad
-        outside = np.maximum(q, 0.0)
-        dist = float(np.linalg.norm(outside))
-        grad = np.sign(local) * outside / dist
-        return dist, rot @ grad
-
-    def apply(self) -> None:
-        """Before mj_step: compute the Eq. 13 force and write it to qfrc_applied (penalty model)."""
-        self._reset_outputs()
-        if not self.enabled or self.native:
-            return
-        m, d = self.model, self.data
-        d.qfrc_applied[:] = 0.0
-        deepest, best = 0.0, None
+        self.arm_geoms = np.array(arm_collision_geoms(model, self.geom), dtype=np.int64)
+        self.geom_body = model.geom_bodyid[self.arm_geoms].astype(np.int64)
+        half_len, radius = [], []
         for g in self.arm_geoms:
-            dist = mujoco.mj_geomDistance(m, d, g, self.geom, _DISTMAX, self._fromto)
-            if dist >= 0.0:
-                continue
-            self.n_contacts[0] += 1
-            if -dist > deepest:
-                deepest, best = -dist, (g, self._fromto.copy())
-        if best is None:
-            return
-        g, fromto = best
-        a, b = fromto[:3], fromto[3:]
-        # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
-        arm_point = b if abs(self._box_sdf(a)[0]) < abs(self._box_sdf(b)[0]) else a
-        _, normal = self._box_sdf(arm_point)
-        point = arm_point + 0.5 * deepest * normal  # midway between the deepest point and the surface
-        body = m.geom_bodyid[g]
-        mujoco.mj_jac(m, d, self._jacp, None, point, body)
-        v_pen = -float(normal @ (self._jacp @ d.qvel))
-        f = max(self.ks * deepest + self.damping * v_pen, 0.0)
-        self.force[:] = f * normal
-        np.dot(self._jacp.T, self.force, out=self._qfrc)
-        d.qfrc_applied[:] = self._qfrc
-        self.penetration[0] = deepest
-        self.contact_point[:] = point
-        self.normal[:] = normal
-        self.contact_body[0] = body
-        self.force_norm[0] = f
-        self.jtf[:] = self._qfrc[self.dof_idx]
+            size, kind = model.geom_size[g], int(model.geom_type[g])
+            if kind in (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)):
+                half_len.append(size[1])
+                radius.append(size[0])  # a capsule of the cylinder's radius and half height contains it
+            elif kind == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+                half_len.append(0.0)
+                radius.append(size[0])
+            else:  # any other shape: its bounding sphere
+                half_len.append(0.0)
+                radius.append(model.geom_rbound[g])
+        self.half_len = np.array(half_len, float)
+        self.radius = np.array(radius, float)
+        # No arm point or joint anchor is further than `extent` from the world origin in any
+        # configuration (the chain's offsets added up), so no two are further apart than twice that:
+        # the bound the loop's skip rule needs.
+        def chain(body: int) -> float:
+            total = 0.0
+            while body > 0:
+                total += float(np.linalg.norm(model.body_pos[body]))
+                body = model.body_parentid[body]
+            return total
 
-    def measure(self) -> None:
-        """After mj_step, native model only: read MuJoCo's wall contact forces."""
-        if not (self.enabled and self.native):
-            return
-        m, d = self.model, self.data
-        qfrc = self._qfrc
-        qfrc[:] = 0.0
-        self.force[:] = 0.0
-        frame_force = np.zeros(6)
-        best = 0.0
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self.geom not in (c.geom1, c.geom2):
-                continue
-            mujoco.mj_contactForce(m, d, i, frame_force)
-            frame = c.frame.reshape(3, 3)
-            f_world = frame.T @ frame_force[:3]  # force on geom2, world frame
-            arm_geom, sign = (c.geom1, -1.0) if c.geom2 == self.geom else (c.geom2, 1.0)
-            fvec = sign * f_world
-            mujoco.mj_jac(m, d, self._jacp, None, c.pos, m.geom_bodyid[arm_geom])
-            qfrc += self._jacp.T @ fvec
-            self.force += fvec
-            self.penetration[0] = max(self.penetration[0], -c.dist)
-            self.n_contacts[0] += 1
-            if np.linalg.norm(fvec) >= best:
-                best = float(np.linalg.norm(fvec))
-                self.contact_point[:] = c.pos
-                self.normal[:] = -sign * frame[0]
-                self.contact_body[0] = m.geom_bodyid[arm_geom]
-        self.force_norm[0] = float(np.linalg.norm(self.force))
-        self.jtf[:] = qfrc[self.dof_idx]
+        pts = [chain(model.geom_bodyid[g]) + float(np.linalg.norm(model.geom_pos[g])) + model.geom_rbound[g]
+               for g in self.arm_geoms]
+        anchors = [chain(model.jnt_bodyid[j]) + float(np.linalg.norm(model.jnt_pos[j])) for j in range(model.njnt)]
+        self.reach = 2.0 * float(max(pts + anchors + [0.0]))
+        self.affects = np.zeros((model.nbody, model.nv), dtype=np.uint8)
+        for b in range(model.nbody):
+            a = b
+            while a > 0:
+                for j in range(model.body_dofadr[a], model.body_dofadr[a] + model.body_dofnum[a]):
+                    self.affects[b, j] = 1
+                a = model.body_parentid[a]
+        kinds = model.jnt_type[model.dof_jntid]
+        if np.any((kinds != mujoco.mjtJoint.mjJNT_HINGE) & (kinds != mujoco.mjtJoint.mjJNT_SLIDE)):
+            raise ConfigError("model: the wall's point Jacobian handles hinge and slide joints only")
+        self.dof_jnt = model.dof_jntid.astype(np.int64)
+        self.dof_slide = (kinds == mujoco.mjtJoint.mjJNT_SLIDE).astype(np.uint8)
+        self.mode = 0 if not cfg.enabled else (1 if cfg.contact_model == "eq13" else 2)
+        self.sensor_adr = native_sensor(model) if self.mode == 2 else -1
 
-    def _reset_outputs(self) -> None:
-        self.force[:] = 0.0
-        self.force_norm[0] = 0.0
-        self.jtf[:] = 0.0
-        self.penetration[0] = 0.0
-        self.contact_point[:] = np.nan
-        self.normal[:] = 0.0
-        self.n_contacts[0] = 0.0
-        self.contact_body[0] = -1.0
 
-    def effective_mass(self, point: np.ndarray, normal: np.ndarray, body: int) -> float:
-        """m_eff = 1 / (n^T J M^-1 J^T n) at a point of `body` along `normal` [kg], current state."""
-        m, d = self.model, self.data
-        mujoco.mj_jac(m, d, self._jacp, None, point, body)
-        jn = normal @ self._jacp  # (nv,)
-        x = np.zeros(m.nv)
-        mujoco.mj_solveM(m, d, x.reshape(1, -1), jn.reshape(1, -1))
-        return 1.0 / float(jn @ x)
+def effective_mass(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray, normal: np.ndarray,
+                   body: int) -> float:
+    """m_eff = 1 / (n^T J M^-1 J^T n) at a point of `body` along `normal` [kg], at data's state."""
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jac(model, data, jacp, None, point, body)
+    jn = normal @ jacp
+    x = np.zeros(model.nv)
+    mujoco.mj_solveM(model, data, x.reshape(1, -1), jn.reshape(1, -1))
+    return 1.0 / float(jn @ x)

@@ -1,0 +1,86 @@
+"""One implementation, two paths: the compiled loop and the same code as plain Python agree to 1e-9.
+
+Also: the loop's tau_hat (MuJoCo's RNE pipeline) equals mj_inverse on the contact-free copy, the
+broad phase never drops a penetrating geom, and `vphri bench` runs and reports its ratio."""
+
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import mujoco
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj import kernels as K
+from vphri_mj.jit import DISABLED
+
+DUMP = textwrap.dedent("""
+    import dataclasses, sys, numpy as np, vphri_mj
+    out = {}
+    for name in ("paper-A", "paper-B"):
+        cfg = vphri_mj.preset(name)
+        cfg = dataclasses.replace(cfg, duration=1.25)  # through the contact and the freeze
+        out[name] = vphri_mj.simulate(cfg).recording.array
+    np.savez(sys.argv[1], **out)
+""")
+
+
+@pytest.mark.skipif(DISABLED, reason="the compiled path is disabled in this process")
+def test_compiled_and_interpreted_paths_agree(tmp_path):
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    path = tmp_path / "interpreted.npz"
+    subprocess.run([sys.executable, "-c", DUMP, str(path)], env=env, check=True, timeout=600)
+    interpreted = np.load(path)
+    for name in ("paper-A", "paper-B"):
+        cfg = dataclasses.replace(vphri_mj.preset(name), duration=1.25)
+        compiled = vphri_mj.simulate(cfg).recording.array
+        assert compiled.shape == interpreted[name].shape
+        both_nan = np.isnan(compiled) & np.isnan(interpreted[name])
+        assert np.array_equal(np.isnan(compiled), np.isnan(interpreted[name]))
+        np.testing.assert_allclose(np.where(both_nan, 0, compiled), np.where(both_nan, 0, interpreted[name]),
+                                   rtol=1e-9, atol=1e-9)
+
+
+def test_loop_tau_hat_equals_mj_inverse():
+    result = vphri_mj.simulate(dataclasses.replace(vphri_mj.preset("paper-B"), duration=1.25))
+    sc = vphri_mj.Scenario(result.config)
+    tau = np.zeros(6)
+    for k in range(0, result.config.n_steps, 97):
+        sc.inverse(result["q_d"][k], result["qd_d"][k], result["qdd_d"][k], tau)
+        np.testing.assert_allclose(result["tau_hat"][k], tau, atol=1e-10)
+
+
+def test_broad_phase_never_misses_a_penetration():
+    """The loop skips MuJoCo's narrow phase for geoms its bound rules out: check the bound on random
+    capsule poses against the narrow phase itself."""
+    sc = vphri_mj.Scenario(vphri_mj.preset("paper-B"))
+    m, d, p = sc.plant.model, mujoco.MjData(sc.plant.model), sc.params
+    rng = np.random.default_rng(11)
+    fromto = np.zeros(6)
+    checked = 0
+    for _ in range(400):
+        d.qpos[:6] = np.array(sc.cfg.trajectory.q0) + rng.uniform(-0.8, 0.8, 6)
+        mujoco.mj_kinematics(m, d)
+        for i, g in enumerate(p.arm_geoms):
+            xm = d.geom_xmat[g]
+            bound = K.penetration_bound(d.geom_xpos[g], (xm[2], xm[5], xm[8]), p.geom_half_len[i],
+                                        p.geom_radius[i], p.wall_center, p.wall_rot, p.wall_half)
+            depth = -mujoco.mj_geomDistance(m, d, g, p.wall_geom, 0.5, fromto)
+            assert depth <= bound + 1e-9
+            checked += depth > 0
+    assert checked > 20  # the sample did include penetrations
+
+
+def test_bench_runs_and_reports_the_ratio():
+    proc = subprocess.run([sys.executable, "-m", "vphri_mj", "bench", "--json", "--rounds", "1",
+                           "--parallel-runs", "2"], capture_output=True, text=True, check=True, timeout=600)
+    out = json.loads(proc.stdout)
+    assert {"raw_us_per_step", "full_us_per_step", "ratio", "first_call_s", "parallel_speedup"} <= set(out)
+    # One round: the paired ratio is the ratio of that round's two figures.
+    assert out["ratio"] == pytest.approx(out["full_us_per_step"] / out["raw_us_per_step"])
+    assert out["ratio_of_medians"] == pytest.approx(out["ratio"])
+    assert out["raw_us_per_step"] > 0 and out["parallel_speedup"] > 0

@@ -1,0 +1,121 @@
+"""`vphri bench`: the full loop against raw MuJoCo on the same model and contacts, in one run.
+
+Measured in one process, as medians over rounds whose order alternates:
+  (a) raw: mj_step replaying the generalized forces recorded from a paper-B run (its joint torques
+      and the wall's J^T F), compiled like the loop, so that only MuJoCo's own work remains;
+  (b) the full case-B loop (sensors, spring, rotor, controller with inverse dynamics, estimator,
+      selector, wall, recording);
+  (c) the full case-A loop.
+The ratio (b)/(a), the median over rounds of each round's own ratio, is the cost of everything
+vphri_mj adds. The first call's cost (compiling, or
+loading numba's cache) is reported apart. These machines are shared: compare ratios from one run,
+not times across runs.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import mujoco
+import numpy as np
+
+from .jit import DISABLED, jit
+from .mjc import address, mj_step
+from .scenario_io import preset
+from .simulation import Scenario, run_engine
+
+
+@jit
+def replay(mp, dp, act_idx, dof_idx, ctrl, qfrc, joint_torque, jtf):
+    """mj_step with recorded joint torques and wall forces: MuJoCo's work alone."""
+    for k in range(joint_torque.shape[0]):
+        for i in range(act_idx.shape[0]):
+            ctrl[act_idx[i]] = joint_torque[k, i]
+            qfrc[dof_idx[i]] = jtf[k, i]
+        mj_step(mp, dp)
+
+
+def _time_loop(name: str) -> float:
+    sc = Scenario(preset(name))  # setup (model, tables, preallocated recording) is not timed
+    t0 = time.perf_counter()
+    run_engine(sc.plant, sc.params, sc.views, sc.state, sc.cfg.n_steps, sc.inverse, rec=sc.recording)
+    return (time.perf_counter() - t0) / sc.cfg.n_steps
+
+
+def _time_raw(joint_torque: np.ndarray, jtf: np.ndarray) -> float:
+    sc = Scenario(preset("paper-B"))
+    p, d = sc.plant, sc.plant.data
+    t0 = time.perf_counter()
+    replay(address(p.model), address(d), p.act_idx.astype(np.int64), p.dof_idx.astype(np.int64), d.ctrl,
+           d.qfrc_applied, joint_torque, jtf)
+    return (time.perf_counter() - t0) / joint_torque.shape[0]
+
+
+def _parallel(n_runs: int, workers: int) -> dict:
+    from .parallel import executor, run_many
+
+    cfgs = [preset("paper-B")] * n_runs
+    t0 = time.perf_counter()
+    run_many(cfgs, workers=1)
+    serial = time.perf_counter() - t0
+    with executor(workers) as pool:  # warm the workers first: their start-up is not the work
+        list(pool.map(_noop, range(workers)))
+        t0 = time.perf_counter()
+        list(pool.map(_run_b, range(n_runs)))
+        par = time.perf_counter() - t0
+    return {"parallel_runs": n_runs, "parallel_workers": workers, "serial_s": serial, "parallel_s": par,
+            "parallel_speedup": serial / par}
+
+
+def _noop(_):
+    return None
+
+
+def _run_b(_):
+    from .simulation import simulate
+
+    return simulate(preset("paper-B")).summary()["peak_contact_force_N"]
+
+
+def bench(rounds: int = 7, parallel_runs: int = 8, workers: int | None = None, log=None) -> dict:
+    """Run the benchmark; returns the figures (microseconds per step, ratio, first call, speed-up)."""
+    from .parallel import default_workers
+
+    t0 = time.perf_counter()
+    sc = Scenario(preset("paper-B"))
+    rec = run_engine(sc.plant, sc.params, sc.views, sc.state, sc.cfg.n_steps, sc.inverse)
+    first_call = time.perf_counter() - t0
+    joint_torque = np.ascontiguousarray(rec.data["joint_torque"])
+    jtf = np.ascontiguousarray(rec.data["jtf"])
+    t0 = time.perf_counter()
+    _time_raw(joint_torque[:10], jtf[:10])
+    first_call += time.perf_counter() - t0
+    times: dict[str, list[float]] = {"raw": [], "B": [], "A": []}
+    order = ["raw", "B", "A"]
+    for r in range(rounds):
+        for name in order if r % 2 == 0 else order[::-1]:
+            times[name].append(_time_raw(joint_torque, jtf) if name == "raw" else _time_loop(f"paper-{name}"))
+        if log:
+            log(f"round {r + 1}/{rounds}: " + ", ".join(f"{k} {1e6 * v[-1]:.2f} us" for k, v in times.items()))
+    med = {k: statistics.median(v) * 1e6 for k, v in times.items()}
+    # Each round's loop against the same round's raw figure, then the median: paired, so a slow
+    # spell of the shared machine affects both sides of a ratio.
+    paired_b = statistics.median(b / r for b, r in zip(times["B"], times["raw"], strict=True))
+    paired_a = statistics.median(a / r for a, r in zip(times["A"], times["raw"], strict=True))
+    out = {
+        "raw_us_per_step": med["raw"],
+        "full_us_per_step": med["B"],
+        "full_case_a_us_per_step": med["A"],
+        "ratio": paired_b,
+        "ratio_case_a": paired_a,
+        "ratio_of_medians": med["B"] / med["raw"],
+        "rounds": rounds,
+        "steps_per_round": int(joint_torque.shape[0]),
+        "first_call_s": first_call,
+        "compiled": not DISABLED,
+        "mujoco": mujoco.__version__,
+    }
+    if parallel_runs > 1:
+        out.update(_parallel(parallel_runs, workers or default_workers()))
+    return out
