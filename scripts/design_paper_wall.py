@@ -37,7 +37,7 @@ def wall_at(angle: float, cfg):
     return vphri_mj.config.WallConfig(
         pos=(float(centre[0]), float(centre[1]), HEIGHT / 2), euler=(0.0, 0.0, float(yaw)),
         size=(0.5 * (R_OUT - R_IN), THICKNESS / 2, HEIGHT / 2), contact_model=cfg.wall.contact_model,
-        stiffness=cfg.wall.stiffness, damping=cfg.wall.damping)
+        body_region=cfg.wall.body_region, stiffness=cfg.wall.stiffness, damping=cfg.wall.damping)
 
 
 def first_touch(cfg, wall_cfg, dt=1e-4):

@@ -138,3 +138,16 @@ def test_view_without_display_is_a_clear_error(monkeypatch, capsys):
 def test_module_entry_point():
     proc = subprocess.run([sys.executable, "-m", "vphri_mj", "presets"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0 and "paper-A" in proc.stdout
+
+
+def test_sweep_command(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text('name = "s"\nbase = "paper-A-free"\n[[axis]]\nkey = "duration"\nvalues = [0.1, 0.2]\n')
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "2/2 done in all, 0 failed; complete" in out
+    bad = tmp_path / "bad.toml"
+    bad.write_text('base = "paper-A"\n[[axis]]\nkey = "wall.stifness"\nvalues = [1.0]\n')
+    assert cli.main(["sweep", str(bad), "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "Did you mean 'wall.stiffness'" in err

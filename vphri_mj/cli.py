@@ -5,6 +5,7 @@
   vphri presets                              list the presets
   vphri preset NAME                          print a preset as an editable TOML file
   vphri view SCENARIO                        replay a run in MuJoCo's interactive viewer
+  vphri sweep SWEEP [--scheduler ADDRESS]    a resumable parameter sweep, ISO/TS 15066 envelope
   vphri bench [--json]                       the loop's cost against raw MuJoCo
   vphri frame                                a still frame of the scene
 
@@ -73,9 +74,12 @@ def _cmd_run(args) -> int:
 
 def _cmd_presets(args) -> int:
     from .scenario_io import preset, preset_names
+    from .sweep import load_sweep, sweep_names
 
     for name in preset_names():
-        print(f"{name:16s} {preset(name).description}")
+        print(f"{name:18s} {preset(name).description}")
+    for name in sweep_names():
+        print(f"{name:18s} (sweep) {load_sweep(name).description}")
     return 0
 
 
@@ -118,6 +122,35 @@ def _cmd_view(args) -> int:
             viewer.sync()
             time.sleep(1 / 60)
     return 0
+
+
+def _cmd_sweep(args) -> int:
+    from .progress import Progress
+    from .sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    out = Path(args.out) if args.out else DEFAULT_OUT / "sweeps" / sweep.name
+    bar = {"p": None}
+
+    def progress(done, total):
+        if bar["p"] is None:
+            bar["p"] = Progress(f"sweep {sweep.name}", total)
+        bar["p"](done - 1)
+
+    summary = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
+                        progress=progress)
+    if bar["p"] is not None:
+        bar["p"].__exit__(None, None, None)
+    state = "complete" if summary["complete"] else ("interrupted" if summary["interrupted"] else "partial")
+    print(f"sweep {sweep.name}: {summary['done_now']} runs now ({summary['failed_now']} failed) in "
+          f"{summary['seconds']:.1f} s; {summary['done_total']}/{summary['runs']} done in all, "
+          f"{summary['failed_total']} failed; {state}")
+    print(f"results: {summary['results']}")
+    for name, path in summary.get("report", {}).items():
+        print(f"  {name}: {path}")
+    if not summary["complete"]:
+        print("run the same command again to do the missing runs")
+    return 130 if summary["interrupted"] else 0
 
 
 def _cmd_bench(args) -> int:
@@ -203,6 +236,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario")
     p.add_argument("--speed", type=_positive(float), default=0.25, help="playback speed (default: 0.25)")
     p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("sweep", help="a parameter sweep (a sweep preset or TOML file), resumable")
+    p.add_argument("sweep", help="sweep preset (speed-envelope, stiffness-damping) or path to a sweep .toml")
+    p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT}/sweeps/NAME)")
+    p.add_argument("--workers", type=_positive(int), help="local processes (default: all cores)")
+    p.add_argument("--scheduler", help="a dask.distributed scheduler address, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--max-runs", type=_positive(int), help="do at most this many of the missing runs")
+    p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("bench", help="the full loop's cost against raw MuJoCo on the same model and contacts")
     p.add_argument("--json", action="store_true", help="print one JSON object")

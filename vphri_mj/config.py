@@ -165,7 +165,8 @@ class WallConfig:
     euler: tuple[float, float, float] = (0.0, 0.0, 0.0)  # xyz Euler angles [rad]
     size: tuple[float, float, float] = (0.4, 0.05, 0.25)  # half extents [m]
     contact_model: str = "eq13"  # "eq13": F = Ks x + D v at the contact points; "native": MuJoCo's soft contact
-    stiffness: float = 10000.0  # Ks [N/m]
+    body_region: str = "hand"  # ISO/TS 15066 region the wall stands for: its limits, and Ks unless stiffness is set
+    stiffness: float | None = None  # Ks [N/m]; unset: the body region's effective spring constant
     damping: float = 0.0  # D [N s/m]
     enabled: bool = True  # false: no wall at all (free motion)
 
@@ -174,10 +175,21 @@ class WallConfig:
         object.__setattr__(self, "euler", _vec("wall.euler", self.euler, 3))
         object.__setattr__(self, "size", _vec("wall.size", self.size, 3, positive=True))
         _choice("wall.contact_model", self.contact_model, CONTACT_MODELS)
-        object.__setattr__(self, "stiffness", _num("wall.stiffness", self.stiffness, lo=0.0, lo_open=True))
+        from .iso import REGIONS
+
+        _choice("wall.body_region", self.body_region, tuple(REGIONS))
+        if self.stiffness is not None:
+            object.__setattr__(self, "stiffness", _num("wall.stiffness", self.stiffness, lo=0.0, lo_open=True))
         object.__setattr__(self, "damping", _num("wall.damping", self.damping, lo=0.0))
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"wall.enabled: expected true or false, got {self.enabled!r}")
+
+    @property
+    def ks(self) -> float:
+        """The wall's stiffness in use [N/m]: `stiffness`, or the body region's."""
+        from .iso import REGIONS
+
+        return self.stiffness if self.stiffness is not None else REGIONS[self.body_region].stiffness_N_per_m
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import iso
 from .config import ScenarioConfig
 from .recording import Recording
 
@@ -97,6 +98,8 @@ class Result:
             out["post_impact_peak_force_N"] = None
             out["max_g_before_contact"] = g.max(axis=0).tolist()
         out.update(self.impact)
+        out["wall_stiffness_N_per_m"] = cfg.wall.ks
+        out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], cfg.wall.body_region))
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         return _clean(out)
 

@@ -139,7 +139,7 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
                 hint = (f"; '{key}' is a top-level key: keys after a [table] header belong to that table, "
                         "so put it above the first table" if key in valid_top else _closest(key, fields))
                 raise ConfigError(f"unknown key '{section}.{key}'{hint} (valid in [{section}]: {', '.join(fields)})")
-        values = {k: _check_type(f"{section}.{k}", v, fields[k].type) for k, v in table.items()}
+        values = {k: _check_type(f"{section}.{k}", v, fields[k].type.replace(" | None", "")) for k, v in table.items()}
         if section == "joint" and "rotor_inertia" in table:
             values["rotor_inertia"] = _check_type("joint.rotor_inertia", table["rotor_inertia"], "tuple")
         if section == "trajectory":

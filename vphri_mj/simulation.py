@@ -71,7 +71,7 @@ def make_params(plant: Plant, joint: VirtualJoint, n_steps: int, cfg: ScenarioCo
                  affects=np.zeros((m.nbody, m.nv), np.uint8), dof_jnt=m.dof_jntid.astype(np.int64),
                  dof_slide=np.zeros(m.nv, np.uint8), sensor_adr=-1)
     else:
-        w = dict(wall=wall.mode, ks=wall.cfg.stiffness, damping=wall.cfg.damping, wall_geom=wall.geom,
+        w = dict(wall=wall.mode, ks=wall.cfg.ks, damping=wall.cfg.damping, wall_geom=wall.geom,
                  wall_center=wall.center, wall_rot=wall.rot, wall_half=wall.half, arm_geoms=wall.arm_geoms,
                  geom_body=wall.geom_body, geom_half_len=wall.half_len, geom_radius=wall.radius, reach=wall.reach,
                  affects=wall.affects, dof_jnt=wall.dof_jnt, dof_slide=wall.dof_slide, sensor_adr=wall.sensor_adr)
@@ -210,7 +210,7 @@ class Scenario:
         v_n = -float(normal @ jacp @ d.qvel)
         return {"impact_normal_speed_m_s": v_n, "impact_effective_mass_kg": m_eff,
                 "impact_body": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body),
-                "impact_closed_form_peak_N": v_n * float(np.sqrt(self.cfg.wall.stiffness * m_eff))}
+                "impact_closed_form_peak_N": v_n * float(np.sqrt(self.cfg.wall.ks * m_eff))}
 
 
 def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None) -> Result:
