@@ -40,27 +40,41 @@ def _cmd_reproduce(args) -> int:
 
     out = Path(args.out) if args.out else DEFAULT_OUT / "reproduce"
     reproduce(out, video=not args.no_video, camera=args.camera, fps=args.fps, speed=args.speed,
-              width=args.width, height=args.height)
+              width=args.width, height=args.height, overwrite=args.overwrite)
     return 0
 
 
 def _cmd_run(args) -> int:
+    import json
+
     from .reproduce import run_with_progress, staged_directory
     from .scenario_io import load_scenario
 
     cfg = load_scenario(args.scenario)
     out = Path(args.out) if args.out else DEFAULT_OUT / cfg.name
-    with staged_directory(out) as tmp:
-        result = run_with_progress(cfg)
-        result.save(tmp)
-        if args.video:
-            from .progress import Progress
-            from .video import frame_times, render_case, write_video
+    failure = None
+    with staged_directory(out, args.overwrite) as tmp:
+        try:
+            result = run_with_progress(cfg, check=not args.force)
+        except SimulationError as exc:  # keep the recording up to the failure, and say what failed
+            failure = exc
+            exc.result.save(tmp)
+            (tmp / "failure.json").write_text(json.dumps({"error": str(exc), "step": exc.step}, indent=2) + "\n")
+        else:
+            result.save(tmp)
+            if args.video:
+                from .progress import Progress
+                from .video import frame_times, render_case, write_video
 
-            times = frame_times(float(result.t[-1]), args.fps, args.speed)
-            with Progress("rendering video  ", len(times)) as p:
-                frames = render_case(result, times, args.camera, args.width, args.height, p)
-            write_video(tmp / "video.mp4", frames, args.fps)
+                times = frame_times(float(result.t[-1]), args.fps, args.speed)
+                with Progress("rendering video  ", len(times)) as p:
+                    frames = render_case(result, times, args.camera, args.width, args.height, p)
+                write_video(tmp / "video.mp4", frames, args.fps)
+    if failure is not None:
+        print(f"vphri: simulation failed: {failure}", file=sys.stderr)
+        print(f"wrote the recording up to the failure to {out}/ (timeseries.csv, summary.json, failure.json)",
+              file=sys.stderr)
+        return 3
     s = result.summary()
     keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "detection_time_s",
             "max_penetration_m", "impact_peak_force_N", "free_motion_margin")
@@ -215,6 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("reproduce", help="the paper's case A vs B: figures, video, summary")
     p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT / 'reproduce'})")
     p.add_argument("--no-video", action="store_true", help="skip compare.mp4")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     _video_options(p)
     p.set_defaults(func=_cmd_reproduce)
 
@@ -222,6 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="preset name (see 'vphri presets') or path to a .toml file")
     p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT}/NAME)")
     p.add_argument("--video", action="store_true", help="also render video.mp4")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
+    p.add_argument("--force", action="store_true", help="run even if the stability check refuses the timestep")
     _video_options(p)
     p.set_defaults(func=_cmd_run)
 

@@ -31,6 +31,8 @@ from .recording import Signal
 
 #: MuJoCo's bad-acceleration limit (mjMAXVAL): beyond it a state counts as exploded.
 MAX_QACC = 1e10
+#: A joint or rotor speed beyond this [rad/s] (30x the UR3's fastest joint) counts as exploded.
+MAX_SPEED = 100.0
 #: How far (m) the wall's distance query looks; only penetrations produce force.
 DISTMAX = 0.05
 WALL_NONE, WALL_EQ13, WALL_NATIVE = 0, 1, 2
@@ -400,10 +402,21 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, P, V, S, rec):
         if P.wall == WALL_NATIVE:
             wall_native(P, V, S)
         record_row(rec[k], t, P, V, S.theta_k, S.theta_dot_k, S)
-        for i in range(V.qpos.shape[0]):
-            if not np.isfinite(V.qpos[i]):
-                return k
-        for i in range(V.qvel.shape[0]):
-            if not (np.isfinite(V.qvel[i]) and abs(V.qacc[i]) < MAX_QACC):
-                return k
+        if exploded(P, V, S):
+            return k
     return -1
+
+
+@jit
+def exploded(P, V, S):
+    """A non-finite or exploding state: link positions, speeds, accelerations, rotor, contact force."""
+    for i in range(V.qpos.shape[0]):
+        if not np.isfinite(V.qpos[i]):
+            return True
+    for i in range(V.qvel.shape[0]):
+        if not (abs(V.qvel[i]) < MAX_SPEED and abs(V.qacc[i]) < MAX_QACC):  # also false for NaN
+            return True
+    for i in range(S.theta.shape[0]):
+        if not (np.isfinite(S.theta[i]) and abs(S.theta_dot[i]) < MAX_SPEED):
+            return True
+    return not np.isfinite(S.scal[0])

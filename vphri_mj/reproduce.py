@@ -37,7 +37,7 @@ COMPARED = [
 
 
 @contextmanager
-def staged_directory(out: Path, overwrite: bool = True):
+def staged_directory(out: Path, overwrite: bool = False):
     """Yield a temporary directory; on success it replaces `out`, on any failure it is removed."""
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -61,9 +61,9 @@ def staged_directory(out: Path, overwrite: bool = True):
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def run_with_progress(cfg: ScenarioConfig, quiet: bool | None = None) -> Result:
-    with Progress(f"simulating {cfg.name:14s}", cfg.n_steps, enabled=None if quiet is None else not quiet) as p:
-        return simulate(cfg, progress=p)
+def run_with_progress(cfg: ScenarioConfig, quiet: bool | None = None, check: bool = True) -> Result:
+    with Progress(f"simulating {cfg.name[:14]:14s}", cfg.n_steps, enabled=None if quiet is None else not quiet) as p:
+        return simulate(cfg, progress=p, check=check)
 
 
 def ratios(a: dict, b: dict) -> dict:
@@ -107,14 +107,14 @@ def summary_markdown(results: dict[str, Result], combined: dict) -> str:
 
 def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overview", fps: float = 25.0,
               speed: float = 0.25, width: int = 640, height: int = 360, presets=("paper-A", "paper-B"),
-              quiet: bool | None = None, log: Callable[[str], None] = print) -> dict:
+              quiet: bool | None = None, log: Callable[[str], None] = print, overwrite: bool = False) -> dict:
     """Run case A and case B and write everything into `out`. Returns {file kind: path}."""
     from .scenario_io import preset
 
     cfgs = {"A": preset(presets[0]), "B": preset(presets[1])}
     out = Path(out)
     written: dict[str, Path] = {}
-    with staged_directory(out) as tmp:
+    with staged_directory(out, overwrite) as tmp:
         results = {name: run_with_progress(cfg, quiet) for name, cfg in cfgs.items()}
         for name, r in results.items():
             r.save(tmp / name)

@@ -33,6 +33,9 @@ log = logging.getLogger(__name__)
 
 #: Steps per call of the compiled loop (progress is reported between calls).
 CHUNK = 500
+#: MuJoCo warnings that end a run (checked between chunks; the loop itself stops on a bad state).
+_FATAL = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+          mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
 
 
 def make_views(plant: Plant, inverse: InverseDynamics | None) -> loop.Views:
@@ -99,7 +102,7 @@ def initial_state(plant: Plant, joint: VirtualJoint, q0: np.ndarray, deflection:
 
 def run_engine(plant: Plant, params: loop.Params, views: loop.Views, state: loop.State, n_steps: int,
                inverse: InverseDynamics | None = None, progress: Callable[[int], None] | None = None,
-               rec: Recording | None = None) -> Recording:
+               rec: Recording | None = None, diagnose: Callable[[Recording, int], str] | None = None) -> Recording:
     """Run loop.run_steps for n_steps, in chunks; a non-finite or exploding state raises SimulationError
     with the recording up to that step attached (``exc.recording``)."""
     rec = rec if rec is not None else Recording(loop.signals(plant.n), n_steps, plant.joint_names)
@@ -117,11 +120,18 @@ def run_engine(plant: Plant, params: loop.Params, views: loop.Views, state: loop
             k1 = min(k0 + CHUNK, n_steps)
             status = loop.run_steps(mp, dp, ip, idp, k0, k1, params, views, state, rec.array)
             rec.length = k1 if status < 0 else status + 1
-            if status >= 0:
-                exc = SimulationError(f"the simulation became unstable at t = {status * plant.dt:.4f} s "
-                                      f"(step {status}): non-finite or exploding joint state; try a smaller "
-                                      "timestep or a softer spring or wall")
+            warned = [w for w in _FATAL if plant.data.warning[w].number]
+            if status >= 0 or warned:
+                step = status if status >= 0 else k1 - 1
+                message = diagnose(rec, step) if diagnose else (
+                    f"the simulation became unstable at t = {step * plant.dt:.4f} s (step {step}); try a smaller "
+                    "timestep or a softer spring or wall")
+                if warned:
+                    message += " MuJoCo warned: " + ", ".join(
+                        f"{mujoco.mjtWarning(w).name} x{plant.data.warning[w].number}" for w in warned)
+                exc = SimulationError(message)
                 exc.recording = rec  # type: ignore[attr-defined]
+                exc.step = step  # type: ignore[attr-defined]
                 raise exc
             if progress is not None:
                 progress(k1 - 1)
@@ -181,9 +191,22 @@ class Scenario:
         self.views = make_views(self.plant, self.inverse)
         self.recording = Recording(loop.signals(self.plant.n), cfg.n_steps, self.plant.joint_names)
 
+    def check(self) -> list[dict]:
+        """The stability check of stability.py: refuses an unstable timestep, warns of a coarse one."""
+        from . import stability
+
+        return stability.check(self)
+
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
-        rec = run_engine(self.plant, self.params, self.views, self.state, self.cfg.n_steps, self.inverse, progress,
-                         self.recording)
+        from . import stability
+
+        try:
+            rec = run_engine(self.plant, self.params, self.views, self.state, self.cfg.n_steps, self.inverse,
+                             progress, self.recording, diagnose=lambda r, k: stability.diagnose(self, r, k))
+        except SimulationError as exc:  # the recording up to the failure, as a Result to save
+            exc.result = Result(self.cfg, exc.recording, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
+                                torque_limit=self.plant.torque_limit.copy())  # type: ignore[attr-defined]
+            raise
         return Result(self.cfg, rec, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
                       torque_limit=self.plant.torque_limit.copy(), impact=self.impact_estimate(rec))
 
@@ -213,9 +236,13 @@ class Scenario:
                 "impact_closed_form_peak_N": v_n * float(np.sqrt(self.cfg.wall.ks * m_eff))}
 
 
-def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None) -> Result:
-    """Run one scenario and return its Result."""
-    return Scenario(cfg).run(progress)
+def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None, check: bool = True) -> Result:
+    """Run one scenario and return its Result. check: refuse a numerically unstable scenario first
+    (ConfigError); an instability during the run raises SimulationError with the recording so far."""
+    sc = Scenario(cfg)
+    if check:
+        sc.check()
+    return sc.run(progress)
 
 
 _ = K

@@ -117,6 +117,9 @@ def sweep_from_dict(doc: dict, base_dir: Path | None = None) -> SweepConfig:
     if "base" not in doc or not isinstance(doc["base"], str):
         raise ConfigError("base: missing (a scenario preset name or TOML file)")
     base = doc["base"]
+    for key in ("name", "description"):
+        if key in doc and not isinstance(doc[key], str):
+            raise ConfigError(f"{key}: expected a string, got {doc[key]!r}")
     if base_dir is not None and base.endswith(".toml") and not Path(base).is_absolute():
         base = str((base_dir / base).resolve())
     base_cfg = load_scenario(base)
@@ -135,11 +138,13 @@ def sweep_from_dict(doc: dict, base_dir: Path | None = None) -> SweepConfig:
     axes = []
     for n, ax in enumerate(raw_axes, 1):
         where = f"axis {n}"
+        if not isinstance(ax, dict):
+            raise ConfigError(f"{where}: expected a table [[axis]], got {ax!r}")
         extra = set(ax) - {"key", "keys", "values", "low", "high"}
         if extra:
             raise ConfigError(f"{where}: unknown key(s) {sorted(extra)} (valid: key or keys, values or low/high)")
         keys = ax.get("keys", [ax["key"]] if "key" in ax else None)
-        if not keys or not all(isinstance(k, str) for k in keys):
+        if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
             raise ConfigError(f"{where}: needs key = \"section.name\" or keys = [...]")
         for k in keys:
             if k not in known:
@@ -148,9 +153,9 @@ def sweep_from_dict(doc: dict, base_dir: Path | None = None) -> SweepConfig:
             vals = ax["values"]
             if not isinstance(vals, list) or not vals:
                 raise ConfigError(f"{where}: values must be a non-empty list")
-            values = tuple(tuple(v) if len(keys) > 1 else (v,) for v in vals)
-            if len(keys) > 1 and any(len(v) != len(keys) for v in values):
+            if len(keys) > 1 and not all(isinstance(v, list) and len(v) == len(keys) for v in vals):
                 raise ConfigError(f"{where}: each value must list {len(keys)} items, one per key {keys}")
+            values = tuple(tuple(v) if len(keys) > 1 else (v,) for v in vals)
             axes.append(Axis(tuple(keys), values))
         elif "low" in ax and "high" in ax:
             if len(keys) != 1 or sampling != "random":
