@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 import vphri_mj
 from vphri_mj import cli
 from vphri_mj.errors import ConfigError, SimulationError, VphriError
-from vphri_mj.scenario_io import flatten, scenario_from_dict
+from vphri_mj.scenario_io import flatten, scenario_from_dict, unflatten
 from vphri_mj.sweep import sweep_from_dict
 
 STIFF = dataclasses.replace(vphri_mj.preset("paper-B-free"), timestep=0.005, duration=0.2)
@@ -89,25 +89,11 @@ ANY = st.recursive(
     max_leaves=12)
 
 
-def _doc(flat):
-    doc = {}
-    for key, value in flat.items():
-        if value is None:
-            continue
-        value = list(value) if isinstance(value, tuple) else value
-        if "." in key:
-            section, name = key.split(".", 1)
-            doc.setdefault(section, {})[name] = value
-        else:
-            doc[key] = value
-    return doc
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(key=st.sampled_from(sorted(BASE)), value=ANY)
 def test_every_field_with_random_values_gives_a_config_or_a_clean_error(key, value):
     try:
-        cfg = scenario_from_dict(_doc({**BASE, key: value}))
+        cfg = scenario_from_dict(unflatten({**BASE, key: value}))
     except ConfigError as exc:
         assert str(exc)
     else:

@@ -220,4 +220,19 @@ def flatten(cfg: C.ScenarioConfig) -> dict[str, Any]:
     return out
 
 
+def unflatten(flat: dict[str, Any]) -> dict[str, Any]:
+    """Dotted keys -> the nested document scenario_from_dict reads (None values left out)."""
+    doc: dict[str, Any] = {}
+    for key, value in flat.items():
+        if value is None:
+            continue
+        value = list(value) if isinstance(value, tuple) else value
+        if "." in key:
+            section, name = key.split(".", 1)
+            doc.setdefault(section, {})[name] = value
+        else:
+            doc[key] = value
+    return doc
+
+
 _ = (typing, types)  # annotations are strings here (from __future__), checked by _check_type

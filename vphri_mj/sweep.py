@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, unknown_name
-from .scenario_io import flatten, load_scenario, scenario_from_dict
+from .scenario_io import flatten, load_scenario, scenario_from_dict, unflatten
 
 SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
 SAMPLINGS = ("grid", "random")
@@ -197,16 +197,7 @@ def runs(sweep: SweepConfig) -> list[tuple[str, dict[str, Any]]]:
 def scenario_for(base: str, params: dict[str, Any]):
     """The base scenario with dotted keys replaced (validated like a file)."""
     cfg = load_scenario(base)
-    doc: dict[str, Any] = {}
-    for key, value in {**flatten(cfg), **params}.items():
-        if value is None:
-            continue
-        value = list(value) if isinstance(value, tuple) else value
-        if "." in key:
-            section, name = key.split(".", 1)
-            doc.setdefault(section, {})[name] = value
-        else:
-            doc[key] = value
+    doc = unflatten({**flatten(cfg), **params})
     doc["name"] = f"{cfg.name}+" + ",".join(f"{k}={_cell(v)}" for k, v in params.items())
     return scenario_from_dict(doc)
 
