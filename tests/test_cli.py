@@ -32,8 +32,11 @@ def test_reproduce_writes_every_file(reproduced):
         combined["B"]["peak_contact_force_N"] / combined["A"]["peak_contact_force_N"])
     table = (reproduced / "summary.md").read_text()
     assert "| peak contact force | 76.00 N |" in table
+    assert {"paper-B-physical", "paper-A-momentum", "paper-A-torque-reflex", "paper-B-fig3-gravity-aware"} <= set(
+        combined["extensions"])
+    assert "| paper-B-physical | B-physical |" in table
     for name in ("fig6_trajectory", "fig7_joints", "fig8_stiffness", "fig9_11_contact_force",
-                 "fig10_final_configurations", "deflection_and_g"):
+                 "fig10_final_configurations", "deflection_and_g", "extensions_contact_force"):
         png = (reproduced / f"{name}.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert not [p for p in reproduced.parent.iterdir() if p.name.startswith(".")]  # no staging left

@@ -23,11 +23,13 @@ JOINT_RANGE = (-2 * math.pi, 2 * math.pi)
 #: UR3 joint speed limits [rad/s] (datasheet: 180 deg/s base, shoulder, elbow; 360 deg/s wrists).
 SPEED_LIMIT = (math.pi, math.pi, math.pi, 2 * math.pi, 2 * math.pi, 2 * math.pi)
 
-CASES = ("A", "B")
+CASES = ("A", "B", "B-physical")
 LAWS = ("paper", "constant", "custom")
 CONTACT_MODELS = ("eq13", "native")
 MAPPINGS = ("abs", "paper")
-REACTIONS = ("freeze", "freeze-release", "none")
+REACTIONS = ("freeze", "freeze-release", "none", "stop", "torque-reflex", "admittance")
+ESTIMATORS = ("paper", "momentum")
+TRIGGERS = ("deflection", "gravity-aware")
 ORDERS = (5, 6, 7)
 
 
@@ -111,10 +113,12 @@ class JointConfig:
     d_high: float = D_HIGH  # Eq. 11 upper threshold [rad]
     k: tuple[float, ...] = (100.0,) * 6  # constant law stiffness [Nm/rad]
     rotor_inertia: tuple[float, ...] | None = None  # B [kg m^2]; None: robot.armature
+    trigger: str = "deflection"  # "deflection": K on theta - q (Eq. 11); "gravity-aware": beyond the tau_hat one
     custom: StiffnessLaw | None = None  # a user law object (law = "custom"); not stored in TOML
 
     def __post_init__(self):
         _choice("joint.law", self.law, LAWS)
+        _choice("joint.trigger", self.trigger, TRIGGERS)
         object.__setattr__(self, "kmin", _vec("joint.kmin", self.kmin, positive=True))
         object.__setattr__(self, "kmax", _vec("joint.kmax", self.kmax, positive=True))
         bad = [i + 1 for i in range(N_JOINTS) if self.kmin[i] > self.kmax[i]]
@@ -198,8 +202,12 @@ class DetectionConfig:
 
     threshold: float = 0.2  # on g(tau_ext_est) (Eq. 17) [1]
     mapping: str = "abs"  # "abs": g = |tau_ext| / tau_max; "paper": Eq. 18 literally, (tau + tau_max) / (2 tau_max)
-    reaction: str = "freeze"  # "freeze": t_i1 stops at the first detection for good (paper); "freeze-release"; "none"
+    reaction: str = "freeze"  # "freeze" (paper), "freeze-release", "none", "stop", "torque-reflex", "admittance"
     release_hold: float = 0.2  # freeze-release: resume after the estimate stays below threshold this long [s]
+    estimator: str = "paper"  # "paper": tau - tau_hat (Eq. 14-15); "momentum": generalized momentum observer
+    observer_gain: float = 100.0  # momentum observer K_O [1/s]; K_O dt < 1
+    reflex_gain: float = 1.0  # torque reflex tau = g(q) + K_R tau_ext: K_R [1]
+    admittance_gain: float = 0.05  # admittance reflex qd_d = K_R tau_ext: K_R [rad/(Nm s)]
 
     def __post_init__(self):
         object.__setattr__(self, "threshold", _num("detection.threshold", self.threshold, lo=0.0, hi=1.0,
@@ -207,6 +215,12 @@ class DetectionConfig:
         _choice("detection.mapping", self.mapping, MAPPINGS)
         _choice("detection.reaction", self.reaction, REACTIONS)
         object.__setattr__(self, "release_hold", _num("detection.release_hold", self.release_hold, lo=0.0))
+        _choice("detection.estimator", self.estimator, ESTIMATORS)
+        object.__setattr__(self, "observer_gain", _num("detection.observer_gain", self.observer_gain, lo=0.0,
+                                                       lo_open=True, hi=1e5))
+        object.__setattr__(self, "reflex_gain", _num("detection.reflex_gain", self.reflex_gain, lo=0.0, hi=100.0))
+        object.__setattr__(self, "admittance_gain", _num("detection.admittance_gain", self.admittance_gain, lo=0.0,
+                                                         hi=100.0))
 
 
 @dataclass(frozen=True)
@@ -226,7 +240,7 @@ class ScenarioConfig:
     trajectory: TrajectoryConfig
     name: str = "scenario"
     description: str = ""
-    case: str = "B"  # "A": rigid joint, FF + PD; "B": the same plus the virtual flexible joint
+    case: str = "B"  # "A": rigid, FF + PD; "B": + the virtual joint; "B-physical": B, motor inertia left on the link
     duration: float = 2.0  # simulated time [s]
     timestep: float = 0.001  # physics and control period [s]
     model: str = "scene"  # bundled model name or MJCF path
@@ -248,6 +262,12 @@ class ScenarioConfig:
 
     @property
     def flexible(self) -> bool:
+        return self.case in ("B", "B-physical")
+
+    @property
+    def armature_behind_spring(self) -> bool:
+        """Case B moves the motor inertia behind the virtual spring (Eq. 8-9); A and B-physical keep it
+        on the joint (what a geared UR3 has, whatever its controller does)."""
         return self.case == "B"
 
     @property

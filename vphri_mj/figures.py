@@ -205,6 +205,29 @@ def deflection_and_g(results: dict[str, Result], path) -> Path:
     return _save(fig, path)
 
 
+def extensions_force(results: dict[str, Result], path) -> Path:
+    """Contact force of the paper's cases and of the variants beyond the paper."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharey=True)
+    t_c = next(iter(results.values())).summary()["first_contact_time_s"] or 1.0
+    for name, r in results.items():
+        style = "-" if name in ("paper-A", "paper-B") else "--"
+        lw = 2.0 if name in ("paper-A", "paper-B") else 1.2
+        for ax in axes:
+            ax.plot(r.t, r["contact_force_norm"], style, lw=lw, label=name)
+    axes[0].set_xlim(t_c - 0.02, t_c + 0.1)
+    axes[0].set_title("impact", fontsize=9)
+    axes[1].set_xlim(t_c - 0.05, max(r.t[-1] for r in results.values()))
+    axes[1].set_title("whole collision", fontsize=9)
+    for ax in axes:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("contact force [N]")
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.suptitle("Beyond the paper: B-physical, momentum observer, reactions, gravity-aware trigger")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 ALL = {
     "fig6_trajectory.png": fig6_trajectory,
     "fig7_joints.png": fig7_joints,

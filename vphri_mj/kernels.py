@@ -17,6 +17,8 @@ RIGID, PAPER, CONSTANT, TABLE = 0, 1, 2, 3
 # Selector state slots (int64 array) and reactions.
 N1, N2, FS, LATCHED, QUIET, HOLD, NFINAL, REACTION = range(8)
 FREEZE, FREEZE_RELEASE, NONE = 0, 1, 2
+# Reactions after a detection (loop.control); the selector latches for all of them like FREEZE.
+R_FREEZE, R_RELEASE, R_NONE, R_STOP, R_TORQUE_REFLEX, R_ADMITTANCE = 0, 1, 2, 3, 4, 5
 
 
 @jit

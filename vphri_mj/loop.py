@@ -26,7 +26,7 @@ import numpy as np
 
 from . import kernels as K
 from .jit import jit
-from .mjc import mj_comPos, mj_comVel, mj_geomDistance, mj_kinematics, mj_rne, mj_step1, mj_step2
+from .mjc import mj_comPos, mj_comVel, mj_fullM, mj_geomDistance, mj_kinematics, mj_rne, mj_step1, mj_step2
 from .recording import Signal
 
 #: MuJoCo's bad-acceleration limit (mjMAXVAL): beyond it a state counts as exploded.
@@ -73,6 +73,12 @@ class Params(NamedTuple):
     threshold: float
     mapping: int
     detect: int
+    estimator: int  # 0: the paper's tau - tau_hat (Eq. 15); 1: the generalized momentum observer
+    k_obs: np.ndarray  # observer gain K_O [1/s]
+    reaction: int  # kernels.R_*
+    k_reflex: np.ndarray  # torque reflex gain K_R [1]
+    k_admittance: np.ndarray  # admittance reflex gain [rad/(Nm s)]
+    trigger: int  # 0: K on theta - q (Eq. 11); 1: on the deflection beyond the one carrying tau_hat
     resolution: float
     wall: int  # WALL_NONE / WALL_EQ13 / WALL_NATIVE
     ks: float
@@ -101,6 +107,7 @@ class Views(NamedTuple):
     ctrl: np.ndarray
     qfrc_applied: np.ndarray
     qfrc_constraint: np.ndarray
+    qfrc_bias: np.ndarray  # C(q, qd) qd + g(q) at the current state (after mj_step1)
     geom_xpos: np.ndarray
     geom_xmat: np.ndarray
     xaxis: np.ndarray
@@ -118,7 +125,7 @@ FRAME = (("defl", "deflection", "rad"), ("K", "K", "Nm/rad"), ("tau_m", "tau_m",
          ("jt", "joint_torque", "Nm"), ("sat", "saturated", "1"), ("q_d", "q_d", "rad"), ("qd_d", "qd_d", "rad/s"),
          ("qdd_d", "qdd_d", "rad/s^2"), ("theta_d", "theta_d", "rad"), ("tau_hat", "tau_hat", "Nm"),
          ("tau_meas", "tau_measured", "Nm"), ("tau_ext", "tau_ext_est", "Nm"), ("g", "g", "1"),
-         ("cmd_sat", "command_saturated", "1"), ("jtf", "jtf", "Nm"))
+         ("cmd_sat", "command_saturated", "1"), ("jtf", "jtf", "Nm"), ("r_obs", "momentum_r", "Nm"))
 #: Then the scalars and 3-vectors, in this order: (state field, [(signal, width, unit), ...]).
 FRAME_TAIL = (("times", [("t_i1", 1, "s"), ("t_i2", 1, "s"), ("t_interp", 1, "s"), ("detected", 1, "1")]),
               ("force", [("contact_force", 3, "N")]), ("point", [("contact_point", 3, "m")]),
@@ -126,7 +133,7 @@ FRAME_TAIL = (("times", [("t_i1", 1, "s"), ("t_i2", 1, "s"), ("t_interp", 1, "s"
               ("scal", [("contact_force_norm", 1, "N"), ("penetration", 1, "m"), ("n_contacts", 1, "1"),
                         ("contact_body", 1, "id")]))
 SCRATCH = ("q_true", "qd_true", "qacc_true", "q", "qd", "qdd", "q_prev", "qd_prev", "theta", "theta_dot",
-           "theta_k", "theta_dot_k", "spring", "u", "dload")
+           "theta_k", "theta_dot_k", "spring", "u", "dload", "defl_eff", "p0", "p", "integral", "q_ref")
 
 
 class State(NamedTuple):
@@ -148,6 +155,11 @@ class State(NamedTuple):
     spring: np.ndarray  # spring torque F
     u: np.ndarray  # unsaturated command
     dload: np.ndarray  # deflection that carries tau_hat
+    defl_eff: np.ndarray  # the deflection the stiffness law sees (gravity-aware trigger)
+    p0: np.ndarray  # momentum observer: initial momentum, momentum, integral
+    p: np.ndarray
+    integral: np.ndarray
+    q_ref: np.ndarray  # reference held or moved by a reaction (stop, admittance)
     defl: np.ndarray
     K: np.ndarray
     tau_m: np.ndarray
@@ -163,6 +175,7 @@ class State(NamedTuple):
     g: np.ndarray
     cmd_sat: np.ndarray
     jtf: np.ndarray
+    r_obs: np.ndarray  # momentum observer output [Nm]
     times: np.ndarray  # t_i1, t_i2, t_interp, detected
     force: np.ndarray  # contact force on the arm (3)
     point: np.ndarray
@@ -175,6 +188,9 @@ class State(NamedTuple):
     bound: np.ndarray  # broad-phase penetration bound per arm geom
     clear: np.ndarray  # distance each arm geom is known to keep from the wall
     memo: np.ndarray  # interpolation time and rate of the last tau_hat
+    flags: np.ndarray  # observer initialised, reaction started
+    mfull: np.ndarray  # (nv, nv) mass matrix, this step and the last
+    mprev: np.ndarray
     qfrc: np.ndarray  # (nv,)
 
 
@@ -188,7 +204,8 @@ def new_state(n: int, nv: int, n_geoms: int = 0) -> State:
     views["scal"][3] = -1.0
     return State(frame=frame, **{name: np.zeros(n) for name in SCRATCH}, **views, sel=np.zeros(8, dtype=np.int64),
                  fromto=np.zeros(6), best=np.zeros(6), grad=np.zeros(3), bound=np.zeros(max(n_geoms, 1)),
-                 clear=np.zeros(max(n_geoms, 1)), memo=np.full(2, -1.0), qfrc=np.zeros(nv))
+                 clear=np.zeros(max(n_geoms, 1)), memo=np.full(2, -1.0), flags=np.zeros(2), mfull=np.zeros((nv, nv)),
+                 mprev=np.zeros((nv, nv)), qfrc=np.zeros(nv))
 
 
 def signals(n: int) -> list[Signal]:
@@ -298,33 +315,89 @@ def wall_native(P, V, S):
 
 
 @jit
-def control(mp_id, dp_id, P, V, S):
-    """The control unit: desired state, tau_hat (Eq. 14), FF + PD, saturation, estimator, selector."""
+def inverse_dynamics(mp_id, dp_id, P, V, S, q, qd, qdd, out):
+    """Eq. 14 by MuJoCo's recursive Newton-Euler on the contact-free copy: M(q) qdd + C(q, qd) qd + g(q)
+    (what mj_inverse gives there, without its mass-matrix and constraint stages), plus the armature's share."""
+    for i in range(q.shape[0]):
+        V.id_qpos[P.qpos_idx[i]] = q[i]
+        V.id_qvel[P.dof_idx[i]] = qd[i]
+        V.id_qacc[P.dof_idx[i]] = qdd[i]
+    mj_kinematics(mp_id, dp_id)
+    mj_comPos(mp_id, dp_id)
+    mj_comVel(mp_id, dp_id)
+    mj_rne(mp_id, dp_id, 1, V.id_qfrc_inverse.ctypes.data)
+    for i in range(q.shape[0]):
+        out[i] = V.id_qfrc_inverse[P.dof_idx[i]] + P.id_armature[i] * qdd[i]
+
+
+@jit
+def momentum_observer(mp, dp, P, V, S):
+    """Generalized momentum observer (De Luca et al. 2003): r = K_O [p - p(0) - int (tau + C^T qd - g + r)],
+    p = M(q) qd, so that r' = K_O (tau_ext - r). MuJoCo gives M (armature included) and C qd + g;
+    C^T qd = Mdot qd - C qd, with Mdot qd from the last two mass matrices. tau is the joint torque
+    applied over the last step."""
+    mj_fullM(mp, dp, S.mfull.ctypes.data)
+    n = S.q.shape[0]
+    for i in range(n):
+        a = P.dof_idx[i]
+        s = 0.0
+        for j in range(n):
+            s += S.mfull[a, P.dof_idx[j]] * S.qd[j]
+        S.p[i] = s
+    if S.flags[0] == 0.0:
+        S.flags[0] = 1.0
+        for i in range(n):
+            S.p0[i] = S.p[i]
+            S.integral[i] = 0.0
+            S.r_obs[i] = 0.0
+    else:
+        for i in range(n):
+            a = P.dof_idx[i]
+            mdot_qd = 0.0
+            for j in range(n):
+                b = P.dof_idx[j]
+                mdot_qd += (S.mfull[a, b] - S.mprev[a, b]) / P.dt * S.qd[j]
+            S.integral[i] += (S.jt[i] + mdot_qd - V.qfrc_bias[a] + S.r_obs[i]) * P.dt
+            S.r_obs[i] = P.k_obs[i] * (S.p[i] - S.p0[i] - S.integral[i])
+    S.mprev[:, :] = S.mfull
+
+
+@jit
+def control(mp, dp, mp_id, dp_id, P, V, S):
+    """The control unit: desired state, tau_hat (Eq. 14), FF + PD (or a reflex), saturation, estimator
+    (Eq. 15 or the momentum observer), detection (Eq. 17-18), selector (Eq. 16, 19)."""
     n = S.q.shape[0]
     t_i, rate = K.selector_time(S.sel, P.dt)
     S.times[0], S.times[1], S.times[2] = S.sel[K.N1] * P.dt, S.sel[K.N2] * P.dt, t_i
     K.trajectory(t_i, rate, P.t_final, P.q0, P.delta, P.c, P.c1, P.c2, S.q_d, S.qd_d, S.qdd_d)
-    if t_i != S.memo[0] or rate != S.memo[1]:  # the desired state changed (not while frozen)
+    reacting = P.reaction >= K.R_STOP and S.sel[K.LATCHED] == 1
+    if reacting:  # beyond the paper: stop, torque reflex or admittance reflex after the detection
+        if S.flags[1] == 0.0:
+            S.flags[1] = 1.0
+            for i in range(n):
+                S.q_ref[i] = S.q[i] if P.reaction != K.R_ADMITTANCE else S.q_d[i]
+        for i in range(n):
+            if P.reaction == K.R_ADMITTANCE:  # qd_d = K_R tau_ext: the reference yields to the push
+                S.qd_d[i] = P.k_admittance[i] * S.tau_ext[i]
+                S.q_ref[i] += S.qd_d[i] * P.dt
+            else:
+                S.qd_d[i] = 0.0
+            S.q_d[i] = S.q[i] if P.reaction == K.R_TORQUE_REFLEX else S.q_ref[i]
+            S.qdd_d[i] = 0.0
+        S.memo[0] = -1.0
+        inverse_dynamics(mp_id, dp_id, P, V, S, S.q_d, S.qd_d, S.qdd_d, S.tau_hat)
+    elif t_i != S.memo[0] or rate != S.memo[1]:  # the desired state changed (not while frozen)
         S.memo[0], S.memo[1] = t_i, rate
-        for i in range(n):
-            V.id_qpos[P.qpos_idx[i]] = S.q_d[i]
-            V.id_qvel[P.dof_idx[i]] = S.qd_d[i]
-            V.id_qacc[P.dof_idx[i]] = S.qdd_d[i]
-        # Eq. 14 by MuJoCo's recursive Newton-Euler, M(q_d) qdd_d + C(q_d, qd_d) qd_d + g(q_d) (what
-        # mj_inverse gives on this contact-free, passive-free copy, without its mass matrix and constraint
-        # stages), plus the armature's share.
-        mj_kinematics(mp_id, dp_id)
-        mj_comPos(mp_id, dp_id)
-        mj_comVel(mp_id, dp_id)
-        mj_rne(mp_id, dp_id, 1, V.id_qfrc_inverse.ctypes.data)
-        for i in range(n):
-            S.tau_hat[i] = V.id_qfrc_inverse[P.dof_idx[i]] + P.id_armature[i] * S.qdd_d[i]
+        inverse_dynamics(mp_id, dp_id, P, V, S, S.q_d, S.qd_d, S.qdd_d, S.tau_hat)
     flexible = P.law != K.RIGID
     if flexible:
         K.static_deflection(S.tau_hat, P.defl_capacity, P.defl_defl, S.dload)
     for i in range(n):
         ff = S.tau_hat[i] if P.feedforward else 0.0
-        if flexible:  # case B: on the rotor, towards q_d plus the deflection that carries tau_hat
+        if reacting and P.reaction == K.R_TORQUE_REFLEX:  # tau = g(q) + K_R tau_ext
+            S.theta_d[i] = S.q[i]
+            S.u[i] = S.tau_hat[i] + P.k_reflex[i] * S.tau_ext[i]
+        elif flexible:  # case B: on the rotor, towards q_d plus the deflection that carries tau_hat
             S.theta_d[i] = S.q_d[i] + S.dload[i]
             S.u[i] = ff + P.kp[i] * (S.theta_d[i] - S.theta[i]) + P.kd[i] * (S.qd_d[i] - S.theta_dot[i])
             if P.feedforward:
@@ -336,10 +409,14 @@ def control(mp_id, dp_id, P, V, S):
         S.tau_m[i] = S.u[i]
     K.saturate(S.tau_m, P.torque_limit, S.cmd_sat)
     # Measured joint torque: the command (A) or the spring torque F at this step (B); Eq. 15, 18, 17.
+    if P.estimator == 1:
+        momentum_observer(mp, dp, P, V, S)
     detected = False
     for i in range(n):
         S.tau_meas[i] = S.spring[i] if flexible else S.tau_m[i]
-        S.tau_ext[i] = S.tau_meas[i] - S.tau_hat[i]
+        # The external torque on the robot as Eq. 1 defines it: tau_hat - tau, i.e. Eq. 15 with the sign
+        # of Eq. 1 (Eq. 15 as printed, tau - tau_hat, is the motor's reaction to it); or the observer's r.
+        S.tau_ext[i] = S.r_obs[i] if P.estimator == 1 else S.tau_hat[i] - S.tau_meas[i]
     K.map_torque(S.tau_ext, P.torque_limit, P.mapping, S.g)
     if P.detect:
         for i in range(n):
@@ -368,7 +445,9 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, P, V, S, rec):
         if flexible:
             for i in range(n):
                 S.defl[i] = S.theta[i] - S.q[i]
-            K.stiffness(P.law, S.defl, P.kmin, P.kmax, P.d_low, P.d_high, P.k_const, P.table_d, P.table_k, S.K)
+                # Gravity-aware trigger: only the deflection beyond the one carrying tau_hat softens K.
+                S.defl_eff[i] = S.defl[i] - S.dload[i] if P.trigger == 1 else S.defl[i]
+            K.stiffness(P.law, S.defl_eff, P.kmin, P.kmax, P.d_low, P.d_high, P.k_const, P.table_d, P.table_k, S.K)
             for i in range(n):
                 S.spring[i] = S.K[i] * S.defl[i]
         else:
@@ -381,7 +460,7 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, P, V, S, rec):
                 S.cmd_sat[i] = 0.0
             K.saturate(S.tau_m, P.torque_limit, S.cmd_sat)
         else:
-            control(mp_id, dp_id, P, V, S)
+            control(mp, dp, mp_id, dp_id, P, V, S)
         # The rotor (Eq. 9) and the joint torque, saturated: the virtual spring's torque is the motor's.
         for i in range(n):
             S.sat[i] = S.cmd_sat[i]

@@ -48,6 +48,7 @@ if HAVE_NUMBA and not DISABLED:
     mj_comPos = types.ExternalFunction("mj_comPos", types.void(types.intp, types.intp))  # noqa: N816
     mj_comVel = types.ExternalFunction("mj_comVel", types.void(types.intp, types.intp))  # noqa: N816
     mj_rne = types.ExternalFunction("mj_rne", types.void(types.intp, types.intp, types.int32, types.intp))
+    mj_fullM = types.ExternalFunction("mj_fullM", types.void(types.intp, types.intp, types.intp))  # noqa: N816
     mj_geomDistance = types.ExternalFunction(  # noqa: N816 - MuJoCo's name
         "mj_geomDistance", types.float64(types.intp, types.intp, types.int32, types.int32, types.float64, types.intp))
 else:
@@ -60,4 +61,5 @@ else:
     mj_comPos = _ctypes("mj_comPos", None, c_p, c_p)  # noqa: N816
     mj_comVel = _ctypes("mj_comVel", None, c_p, c_p)  # noqa: N816
     mj_rne = _ctypes("mj_rne", None, c_p, c_p, c_i, c_p)
+    mj_fullM = _ctypes("mj_fullM", None, c_p, c_p, c_p)  # noqa: N816
     mj_geomDistance = _ctypes("mj_geomDistance", c_d, c_p, c_p, c_i, c_i, c_d, c_p)  # noqa: N816

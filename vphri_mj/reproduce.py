@@ -36,6 +36,11 @@ COMPARED = [
 ]
 
 
+#: Beyond the paper: variants run beside A and B, shown as extra rows and curves.
+EXTENSIONS = ("paper-B-physical", "paper-A-momentum", "paper-B-momentum", "paper-A-stop", "paper-A-torque-reflex",
+              "paper-A-admittance", "paper-A-release", "paper-B-fig3", "paper-B-fig3-gravity-aware")
+
+
 @contextmanager
 def staged_directory(out: Path, overwrite: bool = False):
     """Yield a temporary directory; on success it replaces `out`, on any failure it is removed."""
@@ -102,12 +107,29 @@ def summary_markdown(results: dict[str, Result], combined: dict) -> str:
               f"Case B detected the collision: {'yes' if b['detection_time_s'] is not None else 'no'}; "
               f"final K on q1: {b['final_K_Nm_per_rad'][0]} Nm/rad (Kmin {results['B'].config.joint.kmin[0]}).",
               "", "Why the numbers differ from the paper's: docs/paper-notes.md, \"What the presets show\"."]
+    ext = combined.get("extensions", {})
+    if ext:
+        lines += ["", "## Beyond the paper", "",
+                  "| scenario | case | estimator | reaction | peak [N] | impact peak [N] | final [N] | "
+                  "detection after contact [ms] | retreat [mm] |", "|---|---|---|---|---|---|---|---|---|"]
+        for name, s in {"paper-A": a, "paper-B": b, **ext}.items():
+            cfg = results[name].config if name in results else None
+            delay = s.get("detection_delay_s")
+            lines.append(
+                f"| {name} | {s['case']} | {cfg.detection.estimator if cfg else ''} | "
+                f"{cfg.detection.reaction if cfg else ''} | {s['peak_contact_force_N']:.1f} | "
+                f"{(s.get('impact_peak_force_N') or 0):.1f} | {s['final_contact_force_N']:.1f} | "
+                f"{'none' if delay is None else f'{1000 * delay:.0f}'} | {1000 * (s.get('retreat_m') or 0):.1f} |")
+        lines += ["", "B-physical keeps the motor inertia on the link (a real geared UR3): its impact is A's; "
+                  "the momentum observer detects without acceleration or desired trajectory; the reflexes "
+                  "retreat; the gravity-aware trigger keeps q2 at Kmax under its own weight (docs/paper-notes.md)."]
     return "\n".join(lines) + "\n"
 
 
 def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overview", fps: float = 25.0,
               speed: float = 0.25, width: int = 640, height: int = 360, presets=("paper-A", "paper-B"),
-              quiet: bool | None = None, log: Callable[[str], None] = print, overwrite: bool = False) -> dict:
+              quiet: bool | None = None, log: Callable[[str], None] = print, overwrite: bool = False,
+              extended: bool = True) -> dict:
     """Run case A and case B and write everything into `out`. Returns {file kind: path}."""
     from .scenario_io import preset
 
@@ -116,6 +138,7 @@ def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overvie
     written: dict[str, Path] = {}
     with staged_directory(out, overwrite) as tmp:
         results = {name: run_with_progress(cfg, quiet) for name, cfg in cfgs.items()}
+        extensions = {name: run_with_progress(preset(name), quiet) for name in EXTENSIONS if extended}
         for name, r in results.items():
             r.save(tmp / name)
             written[f"{name}/timeseries.csv"] = out / name / "timeseries.csv"
@@ -123,21 +146,30 @@ def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overvie
         combined = {"A": results["A"].summary(), "B": results["B"].summary()}
         combined["ratios"] = ratios(combined["A"], combined["B"])
         combined["paper"] = PAPER
+        combined["extensions"] = {name: r.summary() for name, r in extensions.items()}
+        results.update({"paper-A": results["A"], "paper-B": results["B"], **extensions})
         _atomic_write(tmp / "summary.json", lambda f: f.write((json.dumps(combined, indent=2) + "\n").encode()))
         _atomic_write(tmp / "summary.md", lambda f: f.write(summary_markdown(results, combined).encode()))
         written["summary.json"] = out / "summary.json"
         written["summary.md"] = out / "summary.md"
+        cases = {"A": results["A"], "B": results["B"]}
         with Progress("figures          ", len(FIGURES), enabled=None if quiet is None else not quiet) as p:
             for i, (filename, make) in enumerate(FIGURES.items()):
-                make(results, tmp / filename)
+                make(cases, tmp / filename)
                 written[filename] = out / filename
                 p(i)
+        if extensions:
+            from .figures import extensions_force
+
+            extensions_force({"paper-A": results["A"], "paper-B": results["B"], **extensions},
+                             tmp / "extensions_contact_force.png")
+            written["extensions_contact_force.png"] = out / "extensions_contact_force.png"
         if video:
             from .video import compare_frames, frame_times, write_video
 
-            n = len(frame_times(min(r.t[-1] for r in results.values()), fps, speed)) * len(results)
+            n = len(frame_times(min(r.t[-1] for r in cases.values()), fps, speed)) * len(cases)
             with Progress("rendering video  ", n, enabled=None if quiet is None else not quiet) as p:
-                frames, fps_out = compare_frames(results, camera, width, height, fps, speed, progress=p)
+                frames, fps_out = compare_frames(cases, camera, width, height, fps, speed, progress=p)
             write_video(tmp / "compare.mp4", frames, fps_out)
             written["compare.mp4"] = out / "compare.mp4"
     a, b = combined["A"], combined["B"]

@@ -26,7 +26,7 @@ from .plant import Plant
 from .recording import Recording
 from .result import Result
 from .stiffness import RigidJoint
-from .trajectory import selector_state, time_scaling
+from .trajectory import REACTION_CODES, selector_state, time_scaling
 from .wall import WallSetup, effective_mass
 
 log = logging.getLogger(__name__)
@@ -41,8 +41,8 @@ _FATAL = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mu
 def make_views(plant: Plant, inverse: InverseDynamics | None) -> loop.Views:
     d = plant.data
     di = inverse.data if inverse is not None else d
-    return loop.Views(d.qpos, d.qvel, d.qacc, d.ctrl, d.qfrc_applied, d.qfrc_constraint, d.geom_xpos, d.geom_xmat,
-                      d.xaxis, d.xanchor, d.sensordata, di.qpos, di.qvel, di.qacc, di.qfrc_inverse)
+    return loop.Views(d.qpos, d.qvel, d.qacc, d.ctrl, d.qfrc_applied, d.qfrc_constraint, d.qfrc_bias, d.geom_xpos,
+                      d.geom_xmat, d.xaxis, d.xanchor, d.sensordata, di.qpos, di.qvel, di.qacc, di.qfrc_inverse)
 
 
 def make_params(plant: Plant, joint: VirtualJoint, n_steps: int, cfg: ScenarioConfig | None = None,
@@ -58,13 +58,18 @@ def make_params(plant: Plant, joint: VirtualJoint, n_steps: int, cfg: ScenarioCo
         q0, delta, t_final = np.asarray(tr.q0, float), np.asarray(tr.qf, float) - np.asarray(tr.q0, float), tr.t_final
         kp, kd = np.asarray(cfg.controller.kp, float), np.asarray(cfg.controller.kd, float)
         ff, threshold = int(cfg.controller.feedforward), cfg.detection.threshold
-        mapping, detect = MAPPINGS[cfg.detection.mapping], int(cfg.detection.reaction != "none")
+        det = cfg.detection
+        mapping, detect = MAPPINGS[det.mapping], int(det.reaction != "none")
         resolution = cfg.sensors.resolution
+        extra = dict(estimator=int(det.estimator == "momentum"), k_obs=np.full(n, det.observer_gain),
+                     reaction=REACTION_CODES[det.reaction], k_reflex=np.full(n, det.reflex_gain),
+                     k_admittance=np.full(n, det.admittance_gain), trigger=int(cfg.joint.trigger == "gravity-aware"))
         tau_table = np.zeros((1, n))
     else:
         c = c1 = c2 = np.zeros(1)
         q0, delta, t_final, kp, kd, ff, threshold, mapping, detect, resolution = \
             zeros, zeros, 1.0, zeros, zeros, 0, 1.0, 0, 0, 0.0
+        extra = dict(estimator=0, k_obs=zeros, reaction=0, k_reflex=zeros, k_admittance=zeros, trigger=0)
         tau_table = np.ascontiguousarray(tau_table, dtype=float)
     m = plant.model
     if wall is None:
@@ -86,7 +91,7 @@ def make_params(plant: Plant, joint: VirtualJoint, n_steps: int, cfg: ScenarioCo
         id_armature=plant.model.dof_armature[plant.dof_idx].copy(),
         open_loop=int(cfg is None), tau_table=tau_table, q0=q0, delta=delta, t_final=t_final, c=c, c1=c1, c2=c2,
         kp=kp, kd=kd, feedforward=ff, defl_capacity=capacity, defl_defl=defl, threshold=threshold, mapping=mapping,
-        detect=detect, resolution=resolution, **w)
+        detect=detect, resolution=resolution, **extra, **w)
 
 
 def initial_state(plant: Plant, joint: VirtualJoint, q0: np.ndarray, deflection: np.ndarray | None,
@@ -94,6 +99,7 @@ def initial_state(plant: Plant, joint: VirtualJoint, q0: np.ndarray, deflection:
     s = loop.new_state(plant.n, plant.model.nv, plant.model.ngeom)
     d = np.zeros(plant.n) if deflection is None or not joint.flexible else np.asarray(deflection, float)
     s.theta[:] = q0 + d
+    s.dload[:] = d  # the deflection carrying the initial load (the gravity-aware trigger's reference)
     s.q_prev[:] = np.round(q0 / resolution) * resolution if resolution else q0
     if sel is not None:
         s.sel[:] = sel
@@ -174,7 +180,7 @@ class Scenario:
         model = load_model(cfg.model)
         model.opt.timestep = cfg.timestep
         self.plant = Plant(model)
-        self.armature = case_armature(cfg.robot.armature, cfg.flexible, cfg.robot.link_armature)
+        self.armature = case_armature(cfg.robot.armature, cfg.armature_behind_spring, cfg.robot.link_armature)
         model.dof_armature[self.plant.dof_idx] = self.armature
         self.wall = WallSetup(model, self.plant.data, cfg.wall)
         self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia())
@@ -207,8 +213,34 @@ class Scenario:
             exc.result = Result(self.cfg, exc.recording, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
                                 torque_limit=self.plant.torque_limit.copy())  # type: ignore[attr-defined]
             raise
+        extra = self.impact_estimate(rec)
+        extra.update(self.retreat(rec))
         return Result(self.cfg, rec, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
-                      torque_limit=self.plant.torque_limit.copy(), impact=self.impact_estimate(rec))
+                      torque_limit=self.plant.torque_limit.copy(), impact=extra)
+
+    def retreat(self, rec) -> dict:
+        """How far the arm's deepest point moved away from the wall, along the wall normal at first
+        contact, from the detection (or the first contact) to the end of the run [m]."""
+        touching = np.flatnonzero(rec["n_contacts"] > 0)
+        if touching.size == 0:
+            return {}
+        k0 = int(touching[0])
+        detected = np.flatnonzero(rec["detected"] > 0)
+        k1 = int(detected[0]) if detected.size else k0
+        body = int(rec["contact_body"][k0])
+        normal = rec["contact_normal"][k0]
+        m = self.plant.model
+        d = mujoco.MjData(m)
+        local = None
+        out = []
+        for k in (k1, rec.length - 1):
+            d.qpos[self.plant.qpos_idx] = rec["q"][k]
+            mujoco.mj_kinematics(m, d)
+            rot = d.xmat[body].reshape(3, 3)
+            if local is None:  # the contact point, fixed to its body
+                local = rot.T @ (rec["contact_point"][k0] - d.xpos[body])
+            out.append(d.xpos[body] + rot @ local)
+        return {"retreat_m": float(normal @ (out[1] - out[0]))}
 
     def impact_estimate(self, rec) -> dict:
         """The closed-form impact peak v_n sqrt(Ks m_eff) at the first contact of a recording.

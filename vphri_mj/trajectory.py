@@ -58,7 +58,11 @@ class PolynomialTrajectory:
         return np.max(np.abs(np.polynomial.polynomial.polyval(tau, self.c1))) * np.abs(self.delta) / self.t_final
 
 
-REACTIONS = {"freeze": K.FREEZE, "freeze-release": K.FREEZE_RELEASE, "none": K.NONE}
+#: The selector's behaviour for each reaction: the reflexes latch like the freeze.
+REACTIONS = {"freeze": K.FREEZE, "freeze-release": K.FREEZE_RELEASE, "none": K.NONE, "stop": K.FREEZE,
+             "torque-reflex": K.FREEZE, "admittance": K.FREEZE}
+REACTION_CODES = {"freeze": K.R_FREEZE, "freeze-release": K.R_RELEASE, "none": K.R_NONE, "stop": K.R_STOP,
+                  "torque-reflex": K.R_TORQUE_REFLEX, "admittance": K.R_ADMITTANCE}
 
 
 def selector_state(dt: float, t_final: float, reaction: str = "freeze", release_hold: float = 0.0) -> np.ndarray:
