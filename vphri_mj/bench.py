@@ -110,6 +110,9 @@ def bench(rounds: int = 7, parallel_runs: int = 8, workers: int | None = None, l
         "ratio": paired_b,
         "ratio_case_a": paired_a,
         "ratio_of_medians": med["B"] / med["raw"],
+        # The fastest round of each: the least disturbed by the machine's other load.
+        "ratio_of_minima": min(times["B"]) / min(times["raw"]),
+        "ratio_case_a_of_minima": min(times["A"]) / min(times["raw"]),
         "rounds": rounds,
         "steps_per_round": int(joint_torque.shape[0]),
         "first_call_s": first_call,

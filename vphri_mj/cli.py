@@ -181,6 +181,8 @@ def _cmd_bench(args) -> int:
     print(f"full loop, case B               {out['full_us_per_step']:7.2f} us/step   ratio {out['ratio']:.2f}")
     print(f"full loop, case A               {out['full_case_a_us_per_step']:7.2f} us/step   "
           f"ratio {out['ratio_case_a']:.2f}")
+    print(f"fastest rounds (least disturbed) ratio B {out['ratio_of_minima']:.2f}, "
+          f"A {out['ratio_case_a_of_minima']:.2f}")
     print(f"first call (compile or cache)   {out['first_call_s']:7.2f} s (not in the figures above)")
     if "parallel_speedup" in out:
         print(f"{out['parallel_runs']} runs on {out['parallel_workers']} processes: {out['parallel_speedup']:.2f}x "

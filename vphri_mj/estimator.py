@@ -19,11 +19,37 @@ import numpy as np
 from . import kernels as K
 
 
-class InverseDynamics:
-    """tau_hat at a desired state on a contact-free copy of the model."""
+def geomless_model(path) -> mujoco.MjModel:
+    """The model of an MJCF file without geoms, sites, cameras, lights and sensors: the same bodies,
+    joints and inertias (vphri_mj's models give every body an explicit inertial), so the same
+    dynamics at half the kinematics cost."""
+    spec = mujoco.MjSpec.from_file(str(path))
+    for group in (spec.geoms, spec.sites, spec.cameras, spec.lights, spec.sensors):
+        for element in list(group):
+            spec.delete(element)
+    return spec.compile()
 
-    def __init__(self, model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, armature: np.ndarray):
+
+class InverseDynamics:
+    """tau_hat at a desired state on a contact-free copy of the model.
+
+    With `source` (the model's MJCF path) the copy is built without geoms and sites (faster, same
+    dynamics for models whose bodies all have explicit inertials); otherwise it is a deep copy.
+    """
+
+    def __init__(self, model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, armature: np.ndarray,
+                 source=None):
         self.model = copy.deepcopy(model)
+        if source is not None:
+            lean = geomless_model(source)
+            moving = model.body_mocapid < 0  # mocap bodies (the wall) carry no dynamics
+            same = lean.nv == model.nv and lean.nbody == model.nbody and np.allclose(
+                lean.body_inertia[moving], model.body_inertia[moving]) and np.allclose(
+                lean.body_mass[moving], model.body_mass[moving])
+            if same:
+                lean.opt.timestep, lean.opt.gravity[:] = model.opt.timestep, model.opt.gravity
+                lean.dof_armature[:] = model.dof_armature
+                self.model = lean
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         self.model.dof_armature[dof_idx] = armature
         self.data = mujoco.MjData(self.model)

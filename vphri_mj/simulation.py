@@ -16,7 +16,7 @@ import numpy as np
 
 from . import kernels as K
 from . import loop
-from .assets import load_model
+from .assets import load_model, model_path
 from .config import ScenarioConfig
 from .errors import SimulationError
 from .estimator import MAPPINGS, InverseDynamics
@@ -184,7 +184,8 @@ class Scenario:
         model.dof_armature[self.plant.dof_idx] = self.armature
         self.wall = WallSetup(model, self.plant.data, cfg.wall)
         self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia())
-        self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature)
+        self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature,
+                                       source=model_path(cfg.model))
         q0 = np.asarray(cfg.trajectory.q0, float)
         self.plant.reset(q0)
         # Case B starts at its static equilibrium: the rotor ahead by the deflection carrying gravity.
