@@ -28,7 +28,7 @@ def jit(func):
     if not HAVE_NUMBA:
         func.py_func = func
         return func
-    return numba.njit(cache=True, nogil=True)(func)
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(func)
 
 
 def mujoco_library() -> str:
