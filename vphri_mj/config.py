@@ -9,7 +9,7 @@ Every value is checked in ``__post_init__`` and a bad one raises ConfigError nam
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -281,10 +281,6 @@ class ScenarioConfig:
         if self.joint.rotor_inertia is not None:
             return self.joint.rotor_inertia
         return tuple(max(a, 1e-6) for a in self.robot.armature)
-
-    def with_changes(self, **changes: Any) -> ScenarioConfig:
-        """A copy with top-level fields replaced (dataclasses.replace)."""
-        return replace(self, **changes)
 
 
 __all__ = [

@@ -13,8 +13,6 @@ import inspect
 import math
 import re
 import tomllib
-import types
-import typing
 from pathlib import Path
 from typing import Any
 
@@ -235,4 +233,3 @@ def unflatten(flat: dict[str, Any]) -> dict[str, Any]:
     return doc
 
 
-_ = (typing, types)  # annotations are strings here (from __future__), checked by _check_type

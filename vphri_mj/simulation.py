@@ -14,7 +14,6 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from . import kernels as K
 from . import loop
 from .assets import load_model, model_path
 from .config import ScenarioConfig
@@ -277,5 +276,3 @@ def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None,
         sc.check()
     return sc.run(progress)
 
-
-_ = K

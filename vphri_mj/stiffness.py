@@ -15,7 +15,7 @@ these classes hold the parameters and evaluate the same kernels from Python.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,16 +26,6 @@ from .kernels import eq11_stiffness
 #: Eq. 11's thresholds: 5 and 30 degrees as the paper writes them [rad].
 D_LOW = 0.0873
 D_HIGH = 0.5236
-
-
-def _vector(name: str, value: float | Sequence[float], n: int) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy() if np.ndim(value) == 0 \
-        else np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ConfigError(f"{name}: expected a number or {n} numbers, got {list(np.atleast_1d(arr))}")
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{name}: values must be finite, got {arr.tolist()}")
-    return arr
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,6 @@ import dataclasses
 import io
 import itertools
 import json
-import math
 import os
 import tempfile
 import time
@@ -355,10 +354,3 @@ def _rewrite(path: Path, columns: list[str], rows: list[dict[str, str]]) -> None
             writer.writerow([r.get(c, "") for c in columns])
     os.chmod(tmp, 0o644)
     os.replace(tmp, path)
-
-
-def as_float(x: str) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
