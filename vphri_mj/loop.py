@@ -218,17 +218,18 @@ def signals(n: int) -> list[Signal]:
 
 
 @jit
-def record_row(row, t, P, V, head_theta, head_theta_dot, S):
-    """Row k: t, q, qd, theta, theta_dot at the start of the step (head_*), then the frame."""
+def record_row(row, t, flexible, q_true, qd_true, theta_k, theta_dot_k, frame):
+    """Row k: t, q, qd, theta, theta_dot at the start of the step, then the frame.
+    (The loop's pieces take only the arrays they use: passing the whole parameter and state tuples
+    to a function that is not inlined copies them, every step.)"""
     row[0] = t
-    n = S.q.shape[0]
-    flexible = P.law != K.RIGID
+    n = q_true.shape[0]
     for i in range(n):
-        row[1 + i] = S.q_true[i]
-        row[1 + n + i] = S.qd_true[i]
-        row[1 + 2 * n + i] = head_theta[i] if flexible else S.q_true[i]
-        row[1 + 3 * n + i] = head_theta_dot[i] if flexible else S.qd_true[i]
-    row[1 + 4 * n:] = S.frame
+        row[1 + i] = q_true[i]
+        row[1 + n + i] = qd_true[i]
+        row[1 + 2 * n + i] = theta_k[i] if flexible else q_true[i]
+        row[1 + 3 * n + i] = theta_dot_k[i] if flexible else qd_true[i]
+    row[1 + 4 * n:] = frame
 
 
 @jit
@@ -480,22 +481,22 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, P, V, S, rec):
         mj_step2(mp, dp)
         if P.wall == WALL_NATIVE:
             wall_native(P, V, S)
-        record_row(rec[k], t, P, V, S.theta_k, S.theta_dot_k, S)
-        if exploded(P, V, S):
+        record_row(rec[k], t, flexible, S.q_true, S.qd_true, S.theta_k, S.theta_dot_k, S.frame)
+        if exploded(V.qpos, V.qvel, V.qacc, S.theta, S.theta_dot, S.scal[0]):
             return k
     return -1
 
 
 @jit
-def exploded(P, V, S):
+def exploded(qpos, qvel, qacc, theta, theta_dot, force_norm):
     """A non-finite or exploding state: link positions, speeds, accelerations, rotor, contact force."""
-    for i in range(V.qpos.shape[0]):
-        if not np.isfinite(V.qpos[i]):
+    for i in range(qpos.shape[0]):
+        if not np.isfinite(qpos[i]):
             return True
-    for i in range(V.qvel.shape[0]):
-        if not (abs(V.qvel[i]) < MAX_SPEED and abs(V.qacc[i]) < MAX_QACC):  # also false for NaN
+    for i in range(qvel.shape[0]):
+        if not (abs(qvel[i]) < MAX_SPEED and abs(qacc[i]) < MAX_QACC):  # also false for NaN
             return True
-    for i in range(S.theta.shape[0]):
-        if not (np.isfinite(S.theta[i]) and abs(S.theta_dot[i]) < MAX_SPEED):
+    for i in range(theta.shape[0]):
+        if not (np.isfinite(theta[i]) and abs(theta_dot[i]) < MAX_SPEED):
             return True
-    return not np.isfinite(S.scal[0])
+    return not np.isfinite(force_norm)
