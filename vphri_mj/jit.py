@@ -23,12 +23,25 @@ except ImportError:  # pragma: no cover
 DISABLED = (not HAVE_NUMBA) or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
 
 
-def jit(func):
-    """Compile `func` with numba (nopython, cached, no GIL); identity without numba."""
+def jit(func=None, *, inline: bool = False):
+    """Compile `func` with numba (nopython, cached, no GIL, no reference counting); without numba, `func`.
+
+    ``inline=True`` makes numba inline the function into its callers (at numba's IR level): a
+    function that takes the loop's parameter and state tuples is then not a call that copies them.
+
+    The kernels are compiled without numba's reference-counting runtime (``_nrt=False``): they
+    allocate nothing, and with the runtime every array taken from a tuple or passed to a kernel costs
+    an atomic increment and decrement, which perf showed to be 14 % of a case-B step (about 1.7 us of
+    12). Without it, a kernel that allocates (``np.empty``, a slice assignment that may need a
+    temporary) fails to compile ("NRT required but not enabled"): write such copies as loops
+    (kernels.copy)."""
+    if func is None:
+        return lambda f: jit(f, inline=inline)
     if not HAVE_NUMBA:
         func.py_func = func
         return func
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(func)
+    return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always" if inline else "never",
+                      _nrt=False)(func)
 
 
 def mujoco_library() -> str:

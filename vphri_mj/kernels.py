@@ -22,6 +22,13 @@ R_FREEZE, R_RELEASE, R_NONE, R_STOP, R_TORQUE_REFLEX, R_ADMITTANCE = 0, 1, 2, 3,
 
 
 @jit
+def copy(src, dst):
+    """dst[:] = src for 1-D arrays, as a loop (numba's slice assignment may allocate a temporary)."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@jit
 def eq11_stiffness(deflection, kmin, kmax, d_low, d_high, out):
     """Paper Eq. 11 on |deflection|, clamped to [kmin, kmax]; writes and returns `out`."""
     for i in range(deflection.shape[0]):

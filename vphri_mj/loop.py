@@ -229,10 +229,10 @@ def record_row(row, t, flexible, q_true, qd_true, theta_k, theta_dot_k, frame):
         row[1 + n + i] = qd_true[i]
         row[1 + 2 * n + i] = theta_k[i] if flexible else q_true[i]
         row[1 + 3 * n + i] = theta_dot_k[i] if flexible else qd_true[i]
-    row[1 + 4 * n:] = frame
+    K.copy(frame, row[1 + 4 * n:])
 
 
-@jit
+@jit(inline=True)
 def wall_eq13(mp, dp, P, V, S):
     """Eq. 13 at the deepest point of all arm geoms in the wall; J^T F into qfrc_applied (Eq. 12)."""
     S.force[:] = 0.0
@@ -271,7 +271,7 @@ def wall_eq13(mp, dp, P, V, S):
         dist = mj_geomDistance(mp, dp, P.arm_geoms[i], P.wall_geom, DISTMAX, S.fromto.ctypes.data)
         if -dist > deepest:
             deepest, best_geom = -dist, i
-            S.best[:] = S.fromto
+            K.copy(S.fromto, S.best)
     if best_geom < 0:
         return
     # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
@@ -288,7 +288,7 @@ def wall_eq13(mp, dp, P, V, S):
     for r in range(3):
         S.force[r] = f * S.normal[r]
     K.point_jacobian_t(S.point, body, P.affects, P.dof_jnt, P.dof_slide, V.xaxis, V.xanchor, S.force, S.qfrc)
-    V.qfrc_applied[:] = S.qfrc
+    K.copy(S.qfrc, V.qfrc_applied)
     for i in range(P.dof_idx.shape[0]):
         S.jtf[i] = S.qfrc[P.dof_idx[i]]
     S.scal[0] = f
@@ -360,10 +360,11 @@ def momentum_observer(mp, dp, P, V, S):
                 mdot_qd += (S.mfull[a, b] - S.mprev[a, b]) / P.dt * S.qd[j]
             S.integral[i] += (S.jt[i] + mdot_qd - V.qfrc_bias[a] + S.r_obs[i]) * P.dt
             S.r_obs[i] = P.k_obs[i] * (S.p[i] - S.p0[i] - S.integral[i])
-    S.mprev[:, :] = S.mfull
+    for i in range(S.mfull.shape[0]):
+        K.copy(S.mfull[i], S.mprev[i])
 
 
-@jit
+@jit(inline=True)
 def control(mp, dp, mp_id, dp_id, P, V, S):
     """The control unit: desired state, tau_hat (Eq. 14), FF + PD (or a reflex), saturation, estimator
     (Eq. 15 or the momentum observer), detection (Eq. 17-18), selector (Eq. 16, 19)."""
