@@ -1,11 +1,13 @@
 """One implementation, two paths: the compiled loop and the same code as plain Python agree to 1e-9.
 
 Also: the loop's tau_hat (MuJoCo's RNE pipeline) equals mj_inverse on the contact-free copy, the
-broad phase never drops a penetrating geom, and `vphri bench` runs and reports its ratio."""
+broad phase never drops a penetrating geom, the on-disk cache notices a change to a kernel that a
+cached function calls, and `vphri bench` runs and reports its ratio."""
 
 import dataclasses
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -73,6 +75,37 @@ def test_broad_phase_never_misses_a_penetration():
             assert depth <= bound + 1e-9
             checked += depth > 0
     assert checked > 20  # the sample did include penetrations
+
+
+ROW = textwrap.dedent("""
+    import numpy as np
+    from vphri_mj import loop
+    row = np.zeros(6)
+    loop.record_row(row, 0.5, True, np.ones(1), np.ones(1), np.ones(1), np.ones(1), np.array([3.0]))
+    print(row[-1])
+""")
+
+
+@pytest.mark.skipif(DISABLED, reason="the compiled path is disabled in this process")
+def test_cache_notices_a_changed_callee(tmp_path):
+    """loop.record_row calls kernels.copy; numba compiles the callee into the caller's cache entry. Edit
+    kernels.copy in a copy of the package: the cached record_row must not run the old copy."""
+    shutil.copytree(os.path.dirname(vphri_mj.__file__), tmp_path / "vphri_mj",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+
+    def last_column() -> float:
+        proc = subprocess.run([sys.executable, "-c", ROW], env=env, cwd=tmp_path, capture_output=True, text=True,
+                              check=True, timeout=600)
+        return float(proc.stdout)
+
+    assert last_column() == 3.0
+    assert last_column() == 3.0  # now from the cache
+    kernels = tmp_path / "vphri_mj" / "kernels.py"
+    text = kernels.read_text()
+    assert "        dst[i] = src[i]\n" in text
+    kernels.write_text(text.replace("        dst[i] = src[i]\n", "        dst[i] = 2.0 * src[i]\n", 1))
+    assert last_column() == 6.0
 
 
 def test_bench_runs_and_reports_the_ratio():

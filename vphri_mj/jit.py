@@ -2,7 +2,8 @@
 
 Every kernel is written once, as plain Python over preallocated numpy arrays, and decorated with
 ``jit``. With numba it is compiled (``nopython``, cached in __pycache__ so the command line starts
-quickly); its Python form stays callable as ``kernel.py_func``. ``NUMBA_DISABLE_JIT=1`` in the
+quickly, the cache keyed on all of the package's sources so that no edit leaves stale code in
+it); its Python form stays callable as ``kernel.py_func``. ``NUMBA_DISABLE_JIT=1`` in the
 environment runs every kernel and the whole loop as plain Python (tests/test_compiled.py checks
 both paths give the same time series). Without numba installed everything runs as Python.
 """
@@ -10,6 +11,7 @@ both paths give the same time series). Without numba installed everything runs a
 from __future__ import annotations
 
 import glob
+import hashlib
 import os
 
 try:  # numba compiles the loop; it is a dependency, but the code runs without it
@@ -21,6 +23,31 @@ except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
 
 DISABLED = (not HAVE_NUMBA) or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
+
+
+def source_fingerprint(paths) -> str:
+    """sha256 over the given files' bytes, in order."""
+    h = hashlib.sha256()
+    for path in paths:
+        with open(path, "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()
+
+
+#: The package's Python sources, hashed into every cached kernel's key. numba compiles a kernel's
+#: callees into it and checks only the kernel's own file for changes (numba issue #1833): without
+#: this, a change to kernels.py would leave the cached loop running the old kernels.
+SOURCES = sorted(glob.glob(os.path.join(os.path.dirname(os.path.abspath(__file__)), "*.py")))
+FINGERPRINT = source_fingerprint(SOURCES)
+
+if HAVE_NUMBA:
+    from numba.core.caching import FunctionCache
+
+    class _Cache(FunctionCache):
+        """numba's on-disk cache, its key extended by the fingerprint of the package's sources."""
+
+        def _index_key(self, sig, codegen):
+            return (*super()._index_key(sig, codegen), FINGERPRINT)
 
 
 def jit(func=None, *, inline: bool = False):
@@ -40,8 +67,10 @@ def jit(func=None, *, inline: bool = False):
     if not HAVE_NUMBA:
         func.py_func = func
         return func
-    return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always" if inline else "never",
-                      _nrt=False)(func)
+    dispatcher = numba.njit(nogil=True, error_model="numpy", inline="always" if inline else "never",
+                            _nrt=False)(func)
+    dispatcher._cache = _Cache(func)  # what cache=True does (Dispatcher.enable_caching), with our key
+    return dispatcher
 
 
 def mujoco_library() -> str:
