@@ -5,7 +5,7 @@ Per physics step k (an explicit loop, no process-global mjcb_control):
     mj_step1                  MuJoCo: kinematics and collisions at q_k (the native contacts)
     read_sensors              encoders: measured q, qd, qdd
     spring                    deflection, K (Eq. 11) and spring torque F (Eq. 10) at the sensed q
-    controller                trajectory at the selector's time, tau_hat by mj_inverse (Eq. 14),
+    controller                trajectory at the selector's time, tau_hat by MuJoCo's RNE (Eq. 14),
                               FF + PD, saturation; tau_ext_est (Eq. 15), g (Eq. 18), detection
                               (Eq. 17), selector update (Eq. 16, 19)
     rotor                     rotor update (Eq. 9); joint torque = F (case B) or the command (A)
@@ -13,9 +13,10 @@ Per physics step k (an explicit loop, no process-global mjcb_control):
     mj_step2                  MuJoCo: forces, constraint solve, integration to q_{k+1}
     check, record row k       fail on a non-finite or exploding state; preallocated arrays
 
-The loop is compiled as a whole by numba (jit.py) and calls MuJoCo's C functions directly
-(mjc.py), so a step costs little more than MuJoCo's own. With NUMBA_DISABLE_JIT=1 the same code
-runs as Python. Row k of the recording holds the state at t_k and the torques over [t_k, t_k + dt].
+The loop is compiled as a whole by numba (jit.py; the controller and the wall inlined into it) and
+calls MuJoCo's C functions directly (mjc.py), so a step costs little more than MuJoCo's own. With
+NUMBA_DISABLE_JIT=1 the same code runs as Python. Row k of the recording holds the state at t_k and
+the torques over [t_k, t_k + dt].
 """
 
 from __future__ import annotations
