@@ -172,3 +172,16 @@ class TimeSelector:
 
     def update(self, detected: bool) -> None:
         advance(self.params, self.state, bool(detected))
+
+
+def reference(cfg, times) -> np.ndarray:
+    """The scenario's desired joint positions [rad] at interpolation times `times` [s], the motion
+    unfrozen (no collision): shape (len(times), n). For figures and for placing things along the path."""
+    tr = cfg.trajectory
+    traj = PolynomialTrajectory(tr.q0, tr.qf, tr.t_final, tr.order)
+    n = len(tr.q0)
+    out = np.zeros((len(times), n))
+    qd, qdd = np.zeros(n), np.zeros(n)
+    for i, t in enumerate(np.asarray(times, float)):
+        traj.evaluate(float(t), out[i], qd, qdd)
+    return out
