@@ -226,10 +226,14 @@ def _cmd_view(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .progress import Progress
-    from .sweep import load_sweep, run_sweep
+    from .sweep import base_label, load_sweep, run_sweep, with_base
 
     sweep = load_sweep(args.sweep)
-    out = Path(args.out) if args.out else DEFAULT_OUT / "sweeps" / sweep.name
+    default = sweep.name
+    if args.base is not None:
+        sweep = with_base(sweep, args.base)
+        default = f"{sweep.name}-{base_label(args.base)}"  # each base its own directory, so each resumes
+    out = Path(args.out) if args.out else DEFAULT_OUT / "sweeps" / default
     bar = {"p": None}
 
     def progress(done, total):
@@ -382,6 +386,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=_positive(int), help="local processes (default: all cores)")
     p.add_argument("--scheduler", help="a dask.distributed scheduler address, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--max-runs", type=_positive(int), help="do at most this many of the missing runs")
+    p.add_argument("--base", metavar="PRESET_OR_FILE",
+                   help="replace the sweep's base scenario (e.g. vphri sweep risk-map --base ur5e-pick-place-B); "
+                   "recorded in sweep.toml and base.toml, the default --out becomes sweeps/NAME-BASE")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("bench", help="the full loop's cost against raw MuJoCo on the same model and contacts")

@@ -94,6 +94,8 @@ from .parallel import hold_sigint, sigint_once
 from .scenario_io import _toml_value, dotted_keys, flatten, load_scenario, scenario_from_dict, unflatten
 
 SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
+#: The key of a position grid axis (risk_map): the body part's centre near the task's path.
+GRID_KEY = "wall.pos"
 SAMPLINGS = ("grid", "random")
 #: The key of an axis over the base scenario itself (the robot as an axis).
 BASE_KEY = "base"
@@ -118,6 +120,9 @@ class Axis:
     values: tuple[tuple, ...] = ()
     low: float | None = None
     high: float | None = None
+    #: A position grid near the task's path (risk_map): ((along, values), (across, values), (up, values));
+    #: then `keys` are risk_map.COLUMNS and `values` the grid points, expanded per run by ``validate``.
+    grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,11 +170,37 @@ def base_configs(sweep: SweepConfig) -> dict[str, ScenarioConfig]:
                 from None
         known = set(flatten(out[label]))
         for m, ax in enumerate(sweep.axes, 1):
-            for k in ax.keys:
+            for k in ax.keys if not ax.grid else (GRID_KEY,):
                 if k != BASE_KEY and k not in known:
                     raise ConfigError(f"{where}axis {m} ({', '.join(ax.keys)}): base {label!r} (axis {n}) has no "
                                       f"{unknown_name('scenario key', k, known)}. Nothing was run")
     return out
+
+
+def with_base(sweep: SweepConfig, spec: str) -> SweepConfig:
+    """`sweep` with its base scenario replaced by `spec` (a preset name or a scenario file; ``vphri
+    sweep --base``): the same axes on another robot or task. Written out in sweep.toml and base.toml
+    like any base, so the directory resumes with the same base. A sweep with a base axis is refused
+    (its bases are its axis), as is a base without one of the axes' keys (ConfigError)."""
+    if sweep.multi_base:
+        n = next(i for i, ax in enumerate(sweep.axes, 1) if ax.keys == (BASE_KEY,))
+        raise ConfigError(f"--base: sweep {sweep.name!r} has an axis over its base scenarios (axis {n}); --base "
+                          "replaces the one base of a sweep without one (edit the axis's values instead)")
+    if not isinstance(spec, str) or not spec:
+        raise ConfigError(f"--base: expected a scenario preset name or TOML file, got {spec!r}")
+    resolved = str(Path(spec).resolve()) if spec.endswith(".toml") else spec
+    try:
+        cfg = load_scenario(resolved)
+    except VphriError as exc:
+        raise ConfigError(f"--base: {exc}") from None
+    known = set(flatten(cfg))
+    for n, ax in enumerate(sweep.axes, 1):
+        for k in ax.keys if not ax.grid else (GRID_KEY,):
+            if k not in known:
+                raise ConfigError(f"--base {spec}: axis {n} of sweep {sweep.name!r} sets "
+                                  f"{unknown_name('scenario key', k, known)} of this base")
+    description = f"{sweep.description} (base {spec}, given by --base)".strip()
+    return dataclasses.replace(sweep, base=resolved, base_spec=spec, description=description)
 
 
 def _split(params: dict[str, Any]) -> tuple[str, dict[str, Any]]:
@@ -249,9 +280,13 @@ def sweep_from_dict(doc: dict, base_dir: Path | None = None) -> SweepConfig:
         where = f"axis {n}"
         if not isinstance(ax, dict):
             raise ConfigError(f"{where}: expected a table [[axis]], got {ax!r}")
-        extra = set(ax) - {"key", "keys", "values", "low", "high"}
+        extra = set(ax) - {"key", "keys", "values", "low", "high", "grid"}
         if extra:
-            raise ConfigError(f"{where}: unknown key(s) {sorted(extra)} (valid: key or keys, values or low/high)")
+            raise ConfigError(f"{where}: unknown key(s) {sorted(extra)} (valid: key or keys, values or low/high, "
+                              "or grid with key = \"wall.pos\")")
+        if "grid" in ax:
+            axes.append(_grid_axis(ax, where, knowns[""]))
+            continue
         keys = ax.get("keys", [ax["key"]] if "key" in ax else None)
         if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
             raise ConfigError(f"{where}: needs key = \"section.name\" or keys = [...]")
@@ -279,9 +314,38 @@ def sweep_from_dict(doc: dict, base_dir: Path | None = None) -> SweepConfig:
             axes.append(Axis(tuple(keys), (), float(lo), float(hi)))
         else:
             raise ConfigError(f"{where}: needs values = [...] or low and high")
+    _check_grid_axes(axes)
     return SweepConfig(name=str(doc.get("name", "sweep")), base=base, axes=tuple(axes), sampling=sampling,
                        samples=samples, seed=seed, description=str(doc.get("description", "")),
                        base_spec=doc.get("base", ""), bases=bases)
+
+
+def _grid_axis(ax: dict, where: str, known: set) -> Axis:
+    """A position grid axis (risk_map): key = "wall.pos" and grid = { along, across, up }."""
+    from . import risk_map
+
+    if ax.get("key") != GRID_KEY or set(ax) - {"key", "grid"}:
+        raise ConfigError(f"{where}: a grid axis takes key = \"{GRID_KEY}\" and grid = {{ along = [...], across = "
+                          "[...], up = [...] }} only (the body part's position near the task's path)")
+    if GRID_KEY not in known:
+        raise ConfigError(f"{where}: {unknown_name('scenario key', GRID_KEY, known - {BASE_KEY})}")
+    grid = risk_map.parse_grid(ax["grid"], where)
+    return Axis(risk_map.COLUMNS, tuple(risk_map.grid_points(grid)), grid=tuple(grid.items()))
+
+
+def _check_grid_axes(axes: list[Axis]) -> None:
+    """One grid axis at most, and no other axis over what it sets (the body part's pose)."""
+    from . import risk_map
+
+    grids = [n for n, ax in enumerate(axes, 1) if ax.grid]
+    if len(grids) > 1:
+        raise ConfigError(f"axis {grids[1]}: only one axis may be a position grid (axis {grids[0]} is already)")
+    if grids:
+        for n, ax in enumerate(axes, 1):
+            clash = set(ax.keys) & set(risk_map.SETS)
+            if clash and not ax.grid:
+                raise ConfigError(f"axis {n}: {sorted(clash)[0]} is set by the position grid of axis {grids[0]} "
+                                  "(the body part's centre on the grid, its yaw along the path); remove one")
 
 
 def _base_axis(raw_axes: list, numbers: list[int], doc: dict, base_dir: Path | None) -> tuple[tuple[str, str], ...]:
@@ -377,8 +441,8 @@ def validate(sweep: SweepConfig) -> list[tuple[str, dict[str, Any], ScenarioConf
 
     def alone(n: int, ax: Axis, vals: tuple, what: str, count: str, every: bool) -> None:
         """Refuse `vals` of axis n if a base refuses it (`every`: if every base refuses it)."""
-        if ax.keys == (BASE_KEY,):
-            return  # the bases themselves were loaded and checked with the sweep file
+        if ax.keys == (BASE_KEY,) or ax.grid:
+            return  # the bases were loaded and checked with the sweep file; a grid is placed per run
         refused = []
         for label, cfg in cfgs.items():
             try:
@@ -397,12 +461,18 @@ def validate(sweep: SweepConfig) -> list[tuple[str, dict[str, Any], ScenarioConf
             alone(n, ax, (ax.low,), "low end", "samples are drawn up to it", every=False)
             alone(n, ax, (ax.high,), "high end", "samples are drawn up to it", every=False)
     plan = runs(sweep)
+    placer = _Placer(sweep, cfgs, where) if any(ax.grid for ax in sweep.axes) else None
     out, failed = [], []
-    for rid, params in plan:
+    for k, (rid, params) in enumerate(plan):
         safe_name("run id", rid)
         label, rest = _split(params)
         try:
-            out.append((rid, params, _with(cfgs[label], rest)))
+            if placer is None:
+                out.append((rid, params, _with(cfgs[label], rest)))
+            else:
+                params, cfg = placer.place(label, params, _with(cfgs[label], placer.others(rest)))
+                plan[k] = (rid, params)
+                out.append((rid, params, cfg))
         except ConfigError as exc:
             failed.append((rid, params, exc))
     if failed:
@@ -425,6 +495,43 @@ def validate(sweep: SweepConfig) -> list[tuple[str, dict[str, Any], ScenarioConf
         except VphriError as exc:
             raise ConfigError(f"{where}model: {exc}. Nothing was run") from None
     return out
+
+
+class _Placer:
+    """The position grid's expansion (risk_map): each run's body part placed on its own base's flange
+    path, the path computed once per robot and task (not per speed, body region or case)."""
+
+    def __init__(self, sweep: SweepConfig, cfgs: dict[str, ScenarioConfig], where: str):
+        from . import risk_map
+
+        self.rm = risk_map
+        self.n = next(n for n, ax in enumerate(sweep.axes, 1) if ax.grid)
+        self.where = where
+        self.paths: dict[tuple[str, str], Any] = {}
+
+    def others(self, rest: dict[str, Any]) -> dict[str, Any]:
+        """The run's scenario keys without the grid's coordinates."""
+        return {k: v for k, v in rest.items() if k not in self.rm.COLUMNS}
+
+    def place(self, label: str, params: dict[str, Any], cfg: ScenarioConfig) -> tuple[dict, ScenarioConfig]:
+        """(the run's parameters with wall.pos and wall.euler after its grid coordinates, its scenario)."""
+        rm = self.rm
+        key = (label, rm.path_key(flatten(cfg)))
+        if key not in self.paths:
+            try:
+                self.paths[key] = rm.Path3(rm.flange_path(cfg))
+            except ConfigError as exc:
+                on = f"base {label!r}: " if label else ""
+                raise ConfigError(f"{self.where}axis {self.n} ({GRID_KEY} grid): {on}{exc}. Nothing was run") \
+                    from None
+        pos, euler = rm.place(self.paths[key], cfg.wall.size, *(params[c] for c in rm.COLUMNS))
+        out: dict[str, Any] = {}
+        for k, v in params.items():
+            out[k] = v
+            if k == rm.COLUMNS[-1]:
+                out.update({"wall.pos": pos, "wall.euler": euler})
+        wall = dataclasses.replace(cfg.wall, pos=tuple(pos), euler=tuple(euler))
+        return out, dataclasses.replace(cfg, wall=wall)
 
 
 def robot_facts(cfg: ScenarioConfig) -> dict[str, Any]:
@@ -622,6 +729,9 @@ def sweep_to_toml(sweep: SweepConfig, base: str = BASE_FILE) -> str:
         lines.append(f"key = {_toml(ax.keys[0])}" if len(ax.keys) == 1 else f"keys = {_toml(list(ax.keys))}")
         if ax.keys == (BASE_KEY,):
             lines.append(f"values = {_toml(base_files(sweep))}")
+        elif ax.grid:
+            lines[-1] = f"key = {_toml(GRID_KEY)}"
+            lines.append("grid = { " + ", ".join(f"{g} = {_toml(list(v))}" for g, v in ax.grid) + " }")
         elif ax.values:
             lines.append(f"values = {_toml([v[0] if len(ax.keys) == 1 else list(v) for v in ax.values])}")
         else:
@@ -663,8 +773,8 @@ def _identity(sweep: SweepConfig) -> dict:
     base = {(f"{label}:{k}" if label else k): (list(v) if isinstance(v, tuple) else v)
             for label, cfg in base_configs(sweep).items() for k, v in flatten(cfg).items()
             if k not in ("name", "description")}
-    axes = [{"keys": list(ax.keys), "values": [list(v) for v in ax.values], "low": ax.low, "high": ax.high}
-            for ax in sweep.axes]
+    axes = [{"keys": list(ax.keys), "values": [list(v) for v in ax.values], "low": ax.low, "high": ax.high,
+             "grid": [[g, list(v)] for g, v in ax.grid]} for ax in sweep.axes]
     doc = {"base": base, "axes": axes, "sampling": sweep.sampling}
     if sweep.sampling == "random":
         doc.update(samples=sweep.samples, seed=sweep.seed)

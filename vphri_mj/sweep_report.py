@@ -6,6 +6,9 @@ envelope is per robot, case and body region, each robot's ISO/TS 15066 PFL speed
 own moving mass (the table's ``robot_moving_mass_kg``) and payload 0 (the sweeps carry none), and
 one figure compares the robots (``envelope_robots.png``) instead of ``envelope.png``.
 
+With a position grid (an axis ``key = "wall.pos"`` with ``grid = {...}``), the report is the risk map
+(vphri_mj.risk_map: ``risk_map.csv`` and ``risk_map.png``) and the force plots of the other axes.
+
 Every axis is labelled with its scenario key and unit (the unit from the config's field comment,
 as `vphri preset` prints it); every case has its vphri_mj.palette colour. Figures are drawn on
 ``matplotlib.figure.Figure`` with an Agg canvas (no pyplot, no global matplotlib state).
@@ -132,7 +135,9 @@ def report(sweep, rows: list[dict], out: Path) -> dict:
     written: dict[str, str] = {}
     ok = [r for r in rows if r.get("status") == "ok"]
     cases = sorted({r.get("case", "") for r in ok}) or [""]
-    others = [ax for ax in sweep.axes if ax.keys != ("case",)]
+    grid = any(getattr(ax, "grid", ()) for ax in sweep.axes)
+    # A position grid (risk_map) is reported as the risk map, not as an axis to plot force against.
+    others = [ax for ax in sweep.axes if ax.keys != ("case",) and not getattr(ax, "grid", ())]
     for ax in others:
         name = _axis_name(ax)
         fig, axes = new_figure((10, 4.4), 1, 2)
@@ -159,7 +164,11 @@ def report(sweep, rows: list[dict], out: Path) -> dict:
         written[f"force_vs_{name}"] = _save(fig, out / f"force_vs_{name.replace('.', '_').replace('+', '_')}.png")
     if len(others) >= 2:
         written.update(_heatmaps(sweep, ok, cases, others, out))
-    if ok and all(k in ok[0] for k in ("case", "body_region")):
+    if grid:  # the map takes the envelope's place: an envelope over every position would mix places
+        from . import risk_map
+
+        written.update(risk_map.write(sweep, rows, out, _save))
+    elif ok and all(k in ok[0] for k in ("case", "body_region")):
         env = envelope(rows)
         if any(e["distinct_speeds"] > 1 for e in env):  # an envelope needs speeds to compare
             robots = "robot" in ok[0]

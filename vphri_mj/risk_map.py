@@ -1,0 +1,470 @@
+"""The risk map: where a body part may stand along a task, and how fast the task may then go.
+
+A sweep axis over the body part's position on a grid near the task's flange path::
+
+    [[axis]]
+    key = "wall.pos"
+    grid = { along = [0.25, 0.5, 0.75], across = [-0.05, 0.0, 0.05], up = [0.0] }
+
+- ``along``: fractions of the flange path's arc length, in [0, 1] (0: where the task starts). Arc
+  length, not time: the same fraction is the same place at every speed scaling and for every time
+  parameterisation of the same path, so a speed axis compares runs at one place.
+- ``across`` [m]: an offset in the horizontal plane, perpendicular to the path's horizontal direction
+  at that point; positive to the left of the direction of travel seen from above (z x tangent).
+- ``up`` [m]: a vertical offset (world z).
+
+The grid point is the body part's centre (``wall.pos``). The body part stays upright (``wall.euler``
+= (0, 0, yaw)) and is turned about z so that the normal of its larger vertical face (the face across
+its thinner horizontal half extent) lies along the path's horizontal direction: the arm meets that
+face head on, as a person standing in the path would be met, and its contact normal is the one the
+ISO/TS 15066 transient model assumes (the approach speed along the normal). Where the path is (near)
+vertical (a pick's descent), its horizontal direction is that of the nearest stretch of the path that
+moves horizontally. The grid is expanded for each base from that base's own flange path (the task's
+``vphri_mj.task.flange_path`` where the scenario has one, else the joint-space reference through
+forward kinematics of the flange site), so one sweep file fits every robot; it is expanded in the
+parent process when the sweep is validated (``sweep.validate``): the worker gets plain ``wall.pos``
+and ``wall.euler`` values. A grid point where the arm would start inside the body part fails that run
+with the placement check's reason (a finding of the map, not an error of the file).
+
+The report (``write``): for each base, position, body region and case, the ISO/TS 15066 verdict at
+the task's own speed and the highest safe speed scaling (``highest_safe``), as ``risk_map.csv`` and
+``risk_map.png`` (a top view and a side view developed along the path, one column per case).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+#: The key of the grid axis, and the run parameters (table columns) its grid coordinates become.
+KEY = "wall.pos"
+GRID = ("along", "across", "up")
+COLUMNS = tuple(f"{KEY}.{g}" for g in GRID)
+#: What the expansion sets on each run (beside the grid coordinates).
+SETS = ("wall.pos", "wall.euler")
+#: Samples of the flange path: 400 intervals put an arc-length sample every 1-2 mm on the built-in tasks
+#: (0.4-0.7 m paths), well below the 10-50 mm the grid's offsets and the body parts' sizes are given in.
+PATH_SAMPLES = 401
+#: A stretch of the path moves horizontally where its horizontal displacement is at least this
+#: fraction of its length (about 6 degrees off the vertical): below it the horizontal direction of a
+#: finite difference is dominated by the descent's small wobbles.
+HORIZONTAL_MIN = 0.1
+#: The speed axis of a risk map, by preference: the task's speed scaling, else the joint-space
+#: motion's duration T_f (speed scaling = the base's T_f / the run's T_f).
+SPEED_KEYS = ("task.speed_scale", "trajectory.t_final")
+#: Keys that change the path's timing but not its geometry (the path is the same at every value).
+TIMING_KEYS = ("task.speed_scale", "trajectory.t_final", "duration")
+
+
+def parse_grid(grid: Any, where: str) -> dict[str, tuple[float, ...]]:
+    """The grid table of a sweep axis, checked: {along, across, up: values}; across and up default to
+    (0.0,). A ConfigError names the axis, the field and the value."""
+    if not isinstance(grid, dict):
+        raise ConfigError(f"{where}: grid must be a table {{ along = [...], across = [...], up = [...] }}, "
+                          f"got {grid!r}")
+    extra = set(grid) - set(GRID)
+    if extra:
+        raise ConfigError(f"{where}: grid has unknown key(s) {sorted(extra)} (valid: along (fractions of the path's "
+                          "length, 0-1), across [m], up [m])")
+    if "along" not in grid:
+        raise ConfigError(f"{where}: grid needs along = [...] (fractions of the path's length, 0-1)")
+    out = {}
+    for g in GRID:
+        vals = grid.get(g, [0.0])
+        if not isinstance(vals, list) or not vals:
+            raise ConfigError(f"{where}: grid.{g} must be a non-empty list of numbers, got {vals!r}")
+        for v in vals:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"{where}: grid.{g} value {v!r} is not a finite number")
+            if g == "along" and not 0.0 <= v <= 1.0:
+                raise ConfigError(f"{where}: grid.along value {v!r} is not allowed: a fraction of the path's length "
+                                  "from 0 (its start) to 1 (its end)")
+            if g != "along" and abs(v) > 2.0:
+                raise ConfigError(f"{where}: grid.{g} value {v!r} [m] is not allowed: offsets up to 2 m from the path")
+        if len(set(vals)) != len(vals):
+            raise ConfigError(f"{where}: grid.{g} lists a value twice: {vals!r}")
+        out[g] = tuple(float(v) for v in vals)
+    return out
+
+
+def grid_points(grid: dict[str, tuple[float, ...]]) -> tuple[tuple[float, float, float], ...]:
+    """Every (along, across, up) of a grid, along slowest."""
+    return tuple((a, c, u) for a in grid["along"] for c in grid["across"] for u in grid["up"])
+
+
+def flange_path(cfg, n: int = PATH_SAMPLES) -> np.ndarray:
+    """The flange's world positions [m] (n, 3) along the scenario's unfrozen task, start to end."""
+    try:
+        from . import task as task_module  # the Cartesian tasks (issue 14), where present
+    except ImportError:
+        task_module = None
+    if task_module is not None and hasattr(task_module, "flange_path") and getattr(cfg, "task", None) is not None:
+        _, pos = task_module.flange_path(cfg, n)
+        return np.asarray(pos, float)
+    from .settling import flange_positions
+    from .simulation import scenario_model
+    from .trajectory import reference
+
+    if cfg.robot.flange_site is None:
+        raise ConfigError("the risk map's grid follows the flange: robot.flange_site is unset for this robot file "
+                          "(name the site at the flange)")
+    model, _, qpos_idx = scenario_model(cfg)
+    times = np.linspace(0.0, cfg.trajectory.t_final, n)
+    return flange_positions(model, qpos_idx, reference(cfg, times), cfg.robot.flange_site)
+
+
+class Path3:
+    """A sampled path: positions (n, 3), cumulative arc length s (n,), and each segment's horizontal
+    direction (n - 1, 2) (unit; that of the nearest horizontally moving segment where it moves
+    (almost) vertically)."""
+
+    def __init__(self, positions: np.ndarray):
+        p = np.asarray(positions, float)
+        seg = np.diff(p, axis=0)
+        ds = np.linalg.norm(seg, axis=1)
+        self.p = p
+        self.s = np.concatenate([[0.0], np.cumsum(ds)])
+        self.length = float(self.s[-1])
+        if self.length <= 1e-6:
+            raise ConfigError("the risk map's grid follows the task's flange path, but the flange does not move "
+                              f"(path length {1000 * self.length:.3f} mm)")
+        dh = np.linalg.norm(seg[:, :2], axis=1)
+        moving = dh >= HORIZONTAL_MIN * np.maximum(ds, 1e-15)
+        moving &= ds > 0
+        if not moving.any():
+            raise ConfigError("the risk map's grid needs a horizontal direction of the path, but the flange path "
+                              "moves only vertically")
+        idx = np.flatnonzero(moving)
+        mid = 0.5 * (self.s[1:] + self.s[:-1])
+        nearest = idx[np.argmin(np.abs(mid[:, None] - mid[idx][None, :]), axis=1)]
+        self.h = seg[nearest, :2] / dh[nearest, None]
+
+    def at(self, fraction: float) -> tuple[np.ndarray, np.ndarray]:
+        """(position [m] (3,), horizontal unit direction (2,)) at `fraction` of the arc length."""
+        target = float(fraction) * self.length
+        k = int(np.clip(np.searchsorted(self.s, target, side="right") - 1, 0, len(self.s) - 2))
+        while k > 0 and self.s[k + 1] - self.s[k] <= 0:  # a standstill: the segment that moves
+            k -= 1
+        span = self.s[k + 1] - self.s[k]
+        w = 0.0 if span <= 0 else (target - self.s[k]) / span
+        return self.p[k] + w * (self.p[k + 1] - self.p[k]), self.h[k]
+
+
+def place(path: Path3, size, along: float, across: float, up: float) -> tuple[list[float], list[float]]:
+    """The body part's centre [m] and Euler angles [rad] for a grid point on `path` (module docstring):
+    the centre at the path point plus `across` to the left of travel and `up`; yaw so that the normal
+    of the face across the thinner horizontal half extent of `size` lies along the travel."""
+    point, h = path.at(along)
+    left = np.array([-h[1], h[0], 0.0])
+    centre = point + across * left + np.array([0.0, 0.0, up])
+    heading = math.atan2(h[1], h[0])
+    yaw = heading if size[0] < size[1] else heading - math.pi / 2  # local x (or y) along the travel
+    yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    return [round(float(x), 6) for x in centre], [0.0, 0.0, round(yaw, 6)]  # to the um and urad
+
+
+def path_key(flat: dict[str, Any]) -> str:
+    """What a path depends on: the robot, its task and its start (not the timing keys)."""
+    import json
+
+    items = {k: v for k, v in flat.items() if k.split(".")[0] in ("robot", "trajectory", "task", "model")
+             and k not in TIMING_KEYS}
+    return json.dumps(items, sort_keys=True, default=list)
+
+
+# --- the highest safe speed scaling --------------------------------------------------------------------
+
+def highest_safe(points: list[tuple[float, bool | None]]) -> tuple[float | None, str, bool]:
+    """(highest safe speed scaling, note, non-monotone) from (speed scaling, safe) pairs, safe None for
+    a run that failed. The highest safe value is the largest speed scaling such that it and every lower
+    one tried are safe (a failed run is not known to be safe: it ends the chain); None when the slowest
+    is not. Non-monotone: a speed above an unsafe (or failed) one is safe again."""
+    pts = sorted(points)
+    best, broken, non_monotone = None, False, False
+    for s, safe in pts:
+        if safe and not broken:
+            best = s
+        elif safe and broken:
+            non_monotone = True
+        else:
+            broken = True
+    if best is None:
+        note = f"none: the slowest speed scaling tried ({pts[0][0]:g}) is not safe" if pts else "no runs"
+    elif not broken:
+        note = f"at least: every speed scaling tried is safe (up to {best:g})"
+    else:
+        note = ""
+    if non_monotone:
+        note = (note + "; " if note else "") + "non-monotone: a faster run is safe again above an unsafe one"
+    return best, note, non_monotone
+
+
+# --- the table ---------------------------------------------------------------------------------------
+
+def _num(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _bool(x) -> bool | None:
+    if isinstance(x, bool):
+        return x
+    return {"True": True, "true": True, "False": False, "false": False}.get(str(x))
+
+
+def speed_key(sweep) -> str | None:
+    """The sweep's speed axis key (SPEED_KEYS, by preference), or None."""
+    keys = {k for ax in sweep.axes for k in ax.keys}
+    return next((k for k in SPEED_KEYS if k in keys), None)
+
+
+def grid_axis(sweep):
+    return next((ax for ax in sweep.axes if getattr(ax, "grid", None)), None)
+
+
+def speed_scale(row: dict, key: str | None, reference_t_final: dict[str, float]) -> float:
+    """A run's speed scaling: task.speed_scale itself, or the base's T_f over the run's T_f."""
+    if key is None:
+        return 1.0
+    v = _num(row.get(key))
+    if key == "trajectory.t_final":
+        return round(reference_t_final[row.get("base", "")] / v, 9)
+    return v
+
+
+#: risk_map.csv's columns, units in their names as the sweep tables have them.
+CSV_COLUMNS = ("base", "robot", "along_fraction", "across_m", "up_m", "x_m", "y_m", "z_m", "yaw_rad", "body_region",
+               "case", "iso_transient_limit_N", "iso_quasi_static_limit_N", "verdict_speed_scale",
+               "peak_contact_force_N", "final_contact_force_N", "peak_over_transient_limit",
+               "peak_within_transient_limit", "final_within_quasi_static_limit", "max_peak_over_transient_limit",
+               "speed_scales_tried", "highest_safe_speed_scale", "non_monotone", "status", "note")
+
+
+def table(sweep, rows: list[dict]) -> list[dict]:
+    """One entry per base x position x body region x case (CSV_COLUMNS), in the table's run order.
+
+    The verdict (peak, final, their limits and ``peak_over_transient_limit``) is the run at the task's
+    own speed (speed scaling 1) where it was tried, else at the fastest tried (``verdict_speed_scale``
+    says which); ``max_peak_over_transient_limit`` is the worst over every speed tried. A position whose
+    runs all failed (e.g. the arm starts inside the body part) has status "failed" and the first run's
+    error as its note."""
+    from .sweep import base_configs, base_label, robot_facts
+
+    key = speed_key(sweep)
+    cfgs = base_configs(sweep)
+    ref = {label: cfg.trajectory.t_final for label, cfg in cfgs.items()}
+    single = base_label(sweep.base_spec or sweep.base) if not sweep.multi_base else ""
+    robots = {label: robot_facts(cfg)["robot"] for label, cfg in cfgs.items()}
+    groups: dict[tuple, list[dict]] = {}
+    for r in sorted(rows, key=lambda r: r["run_id"]):
+        region = r.get("wall.body_region") or r.get("body_region") or ""
+        g = (r.get("base", ""), *(r.get(c, "") for c in COLUMNS), region, r.get("case", ""))
+        groups.setdefault(g, []).append(r)
+    out = []
+    for (base, along, across, up, region, case), runs in groups.items():
+        first = runs[0]
+        pos, euler = _vec(first.get("wall.pos")), _vec(first.get("wall.euler"))
+        scales = [speed_scale(r, key, ref) for r in runs]
+        ok = [(s, r) for s, r in zip(scales, runs, strict=True) if r.get("status") == "ok"]
+        entry = {"base": base or single, "robot": robots.get(base), "along_fraction": _num(along),
+                 "across_m": _num(across), "up_m": _num(up), "x_m": pos[0], "y_m": pos[1], "z_m": pos[2],
+                 "yaw_rad": euler[2], "body_region": region, "case": case,
+                 "speed_scales_tried": " ".join(f"{s:g}" for s in sorted(scales))}
+        if not ok:
+            entry.update(status="failed", note=first.get("error", ""), highest_safe_speed_scale=None,
+                         non_monotone=None)
+            out.append(entry)
+            continue
+        at = next(((s, r) for s, r in ok if abs(s - 1.0) < 1e-9), max(ok, key=lambda sr: sr[0]))
+        verdict = at[1]
+        points = []
+        for s, r in zip(scales, runs, strict=True):
+            if r.get("status") != "ok":
+                points.append((s, None))
+                continue
+            points.append((s, bool(_bool(r.get("peak_within_transient_limit")))
+                           and bool(_bool(r.get("final_within_quasi_static_limit")))))
+        best, note, nm = highest_safe(points)
+        failed = [r for r in runs if r.get("status") != "ok"]
+        if failed:
+            note = (note + "; " if note else "") + f"{len(failed)} run(s) failed: {failed[0].get('error', '')}"
+        entry.update({
+            "iso_transient_limit_N": _num(verdict.get("iso_transient_limit_N")),
+            "iso_quasi_static_limit_N": _num(verdict.get("iso_quasi_static_limit_N")),
+            "verdict_speed_scale": at[0],
+            "peak_contact_force_N": _num(verdict.get("peak_contact_force_N")),
+            "final_contact_force_N": _num(verdict.get("final_contact_force_N")),
+            "peak_over_transient_limit": _num(verdict.get("peak_over_transient_limit")),
+            "peak_within_transient_limit": _bool(verdict.get("peak_within_transient_limit")),
+            "final_within_quasi_static_limit": _bool(verdict.get("final_within_quasi_static_limit")),
+            "max_peak_over_transient_limit": max(_num(r.get("peak_over_transient_limit")) for _, r in ok),
+            "highest_safe_speed_scale": best, "non_monotone": nm, "status": "ok", "note": note})
+        out.append(entry)
+    return out
+
+
+def _vec(text) -> list[float]:
+    import json
+
+    if isinstance(text, (list, tuple)):
+        return [float(x) for x in text]
+    try:
+        return [float(x) for x in json.loads(text)]
+    except (TypeError, ValueError):
+        return [math.nan] * 3
+
+
+def csv_text(entries: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for e in entries:
+        w.writerow(["" if e.get(c) is None or (isinstance(e.get(c), float) and math.isnan(e[c])) else
+                    (repr(e[c]) if isinstance(e[c], float) else str(e[c])) for c in CSV_COLUMNS])
+    return buf.getvalue()
+
+
+# --- the figure --------------------------------------------------------------------------------------
+
+CASE_ORDER = ("A", "B", "B-physical")
+#: The colour scale of the map (highest safe speed scaling): one sequential map for every panel.
+CMAP = "viridis"
+
+
+def _worst(entries: list[dict], keep: tuple[str, ...]) -> dict[tuple, dict]:
+    """Entries merged over the coordinates not in `keep` (a projection): the lowest highest-safe speed
+    scaling (None, nothing safe, is the lowest), any failure and any non-monotone column kept."""
+    out: dict[tuple, dict] = {}
+    for e in entries:
+        k = tuple(e[c] for c in keep)
+        o = out.setdefault(k, {"value": math.inf, "failed": False, "none": False, "non_monotone": False,
+                               "bound": False, "x": [], "y": [], "z": []})
+        for c in ("x", "y", "z"):
+            o[c].append(e[f"{c}_m"])
+        if e["status"] != "ok":
+            o["failed"] = True
+            continue
+        v = e["highest_safe_speed_scale"]
+        if v is None:
+            o["none"] = True
+        else:
+            o["value"] = min(o["value"], v)
+        o["non_monotone"] |= bool(e["non_monotone"])
+        o["bound"] |= e["note"].startswith("at least")
+    return out
+
+
+def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax: float):
+    """The map of one base: per body region a row of top views (x-y) and a row of side views (height
+    against the distance along the path: the path developed, so that nothing drawn hides another
+    position), one column per case (A, B, B-physical, those present). Each position is a dot coloured by
+    its highest safe speed scaling (one scale, 0 to `vmax`, for every panel; a projection shows the
+    worst of the positions it stacks); a black cross: nothing tried is safe; a grey x: the runs failed
+    (e.g. the arm starts inside the body part); a black ring: a non-monotone column; a white centre:
+    every speed tried was safe (a lower bound)."""
+    from matplotlib.colors import Normalize
+    from matplotlib.lines import Line2D
+
+    from . import palette
+    from .figures import new_figure
+
+    regions = list(dict.fromkeys(e["body_region"] for e in entries))
+    cases = [c for c in CASE_ORDER if any(e["case"] == c for e in entries)]
+    cases += sorted({e["case"] for e in entries} - set(cases))
+    nrow, ncol = 2 * len(regions), len(cases)
+    fig, axes = new_figure((3.9 * ncol + 1.6, 3.3 * nrow + 1.2), nrow, ncol, squeeze=False)
+    norm = Normalize(vmin=0.0, vmax=vmax)
+    p3 = Path3(path_xyz)
+    s_of = {}  # along fraction -> distance along the path [m]
+    for e in entries:
+        s_of[e["along_fraction"]] = e["along_fraction"] * p3.length
+    scatter = None
+    for i, region in enumerate(regions):
+        for j, case in enumerate(cases):
+            sub = [e for e in entries if e["body_region"] == region and e["case"] == case]
+            top, side = axes[2 * i, j], axes[2 * i + 1, j]
+            top.plot(path_xyz[:, 0], path_xyz[:, 1], color=palette.CONTACT, lw=1.5)
+            top.plot(*path_xyz[0, :2], marker="s", color=palette.CONTACT, ms=6, ls="none")
+            top.plot(0.0, 0.0, marker="P", color=palette.REFERENCE, ms=8, ls="none")
+            side.plot(p3.s, path_xyz[:, 2], color=palette.CONTACT, lw=1.5)
+            side.plot(0.0, path_xyz[0, 2], marker="s", color=palette.CONTACT, ms=6, ls="none")
+            for ax, keep, xy in ((top, ("along_fraction", "across_m"), lambda o, k: (np.mean(o["x"]),
+                                                                                     np.mean(o["y"]))),
+                                 (side, ("along_fraction", "up_m"), lambda o, k: (s_of[k[0]], np.mean(o["z"])))):
+                for k, o in _worst(sub, keep).items():
+                    x, y = xy(o, k)
+                    if o["failed"] and o["value"] == math.inf and not o["none"]:
+                        ax.plot(x, y, marker="x", color="0.55", ms=8, mew=2, ls="none")
+                        continue
+                    if o["none"]:
+                        ax.plot(x, y, marker="X", color="k", ms=9, ls="none")
+                        continue
+                    scatter = ax.scatter([x], [y], c=[o["value"]], cmap=CMAP, norm=norm, s=90,
+                                         edgecolors="k" if o["non_monotone"] else "none",
+                                         linewidths=2.0 if o["non_monotone"] else 0, zorder=3)
+                    if o["bound"]:
+                        ax.plot(x, y, marker="o", color="white", ms=3, ls="none", zorder=4)
+            top.set_aspect("equal", adjustable="datalim")
+            top.set_xlabel("x [m]")
+            top.set_ylabel("y [m]")
+            side.set_xlabel("distance along the flange path [m]")
+            side.set_ylabel("height z [m]")
+            for ax in (top, side):
+                ax.grid(alpha=0.3)
+            top.set_title(f"case {case}, {region}: top view (worst over up)", fontsize=9, color=palette.colour(case))
+            side.set_title(f"case {case}, {region}: side view, developed (worst over across)", fontsize=9,
+                           color=palette.colour(case))
+    if scatter is None:  # nothing to colour: a colour bar still gives the scale
+        from matplotlib.cm import ScalarMappable
+
+        scatter = ScalarMappable(norm=norm, cmap=CMAP)
+    fig.colorbar(scatter, ax=axes, label="highest safe speed scaling [1] (ISO/TS 15066: peak within transient, "
+                 "final within quasi-static)", shrink=0.6)
+    handles = [Line2D([], [], color=palette.CONTACT, lw=1.5, label="flange path of the task"),
+               Line2D([], [], color=palette.CONTACT, marker="s", ls="none", label="task start"),
+               Line2D([], [], color=palette.REFERENCE, marker="P", ls="none", label="robot base (x = y = 0)"),
+               Line2D([], [], color="k", marker="X", ls="none", label="nothing tried is safe"),
+               Line2D([], [], color="0.55", marker="x", mew=2, ls="none",
+                      label="runs failed (e.g. the arm starts inside the body part)"),
+               Line2D([], [], color="0.6", marker="o", mec="k", mew=2, ms=9, ls="none", label="non-monotone column"),
+               Line2D([], [], color="0.6", marker="o", mfc="white", ms=5, ls="none",
+                      label="white centre: every speed tried is safe (a lower bound)")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=7.5, frameon=False)
+    fig.suptitle(f"risk map ({name}{', base ' + base if base else ''}): highest safe speed scaling per body-part "
+                 "position", fontsize=10)
+    return fig
+
+
+def write(sweep, rows: list[dict], out: Path, save) -> dict[str, str]:
+    """risk_map.csv and one risk_map.png per base (risk_map_LABEL.png with several bases), atomically;
+    `save(fig, path)` writes a figure. Returns {name: path}."""
+    from .outputs import atomic_write_text
+    from .sweep import base_configs, base_label
+
+    entries = table(sweep, rows)
+    written = {}
+    atomic_write_text(out / "risk_map.csv", csv_text(entries))
+    written["risk_map.csv"] = str(out / "risk_map.csv")
+    cfgs = base_configs(sweep)
+    key = speed_key(sweep)
+    ref = {label: cfg.trajectory.t_final for label, cfg in cfgs.items()}
+    scales = [speed_scale(r, key, ref) for r in rows]
+    vmax = max([s for s in scales if math.isfinite(s)] or [1.0])
+    single = base_label(sweep.base_spec or sweep.base) if not sweep.multi_base else ""
+    for label, cfg in cfgs.items():
+        sub = [e for e in entries if e["base"] == (label or single)]
+        if not sub:
+            continue
+        fname = "risk_map.png" if len(cfgs) == 1 else f"risk_map_{label}.png"
+        fig = figure(sub, flange_path(cfg), sweep.name, label or single, vmax)
+        written[fname] = save(fig, out / fname)
+    return written
