@@ -121,9 +121,9 @@ def flange_path(cfg, n: int = PATH_SAMPLES) -> np.ndarray:
 
 
 class Path3:
-    """A sampled path: positions (n, 3), cumulative arc length s (n,), and each segment's horizontal
-    direction (n - 1, 2) (unit; that of the nearest horizontally moving segment where it moves
-    (almost) vertically)."""
+    """A sampled path: positions (n, 3), cumulative arc length s (n,), and the horizontal direction of
+    travel at each sample (n, 2) (unit: the mean of its two segments'; on a segment that moves (almost)
+    vertically, that of the nearest horizontally moving segment), interpolated between samples."""
 
     def __init__(self, positions: np.ndarray):
         p = np.asarray(positions, float)
@@ -144,8 +144,13 @@ class Path3:
         idx = np.flatnonzero(moving)
         mid = 0.5 * (self.s[1:] + self.s[:-1])
         nearest = idx[np.argmin(np.abs(mid[:, None] - mid[idx][None, :]), axis=1)]
-        self.h = seg[nearest, :2] / dh[nearest, None]
-
+        h = seg[nearest, :2] / dh[nearest, None]
+        # At each sample the mean of its two segments' directions (the tangent there to second order;
+        # a chord's own direction is off it by half the chord's turning angle).
+        mean = np.vstack([h[:1], h[:-1] + h[1:], h[-1:]])
+        norm = np.linalg.norm(mean, axis=1)
+        self.h = np.where(norm[:, None] > 1e-9, mean / np.maximum(norm, 1e-300)[:, None],
+                          np.vstack([h, h[-1:]]))  # a reversal (norm 0): the segment that starts there
     def at(self, fraction: float) -> tuple[np.ndarray, np.ndarray]:
         """(position [m] (3,), horizontal unit direction (2,)) at `fraction` of the arc length."""
         target = float(fraction) * self.length
@@ -154,7 +159,9 @@ class Path3:
             k -= 1
         span = self.s[k + 1] - self.s[k]
         w = 0.0 if span <= 0 else (target - self.s[k]) / span
-        return self.p[k] + w * (self.p[k + 1] - self.p[k]), self.h[k]
+        h = (1 - w) * self.h[k] + w * self.h[k + 1]
+        n = float(np.linalg.norm(h))
+        return self.p[k] + w * (self.p[k + 1] - self.p[k]), (h / n if n > 1e-9 else self.h[k])
 
 
 def place(path: Path3, size, along: float, across: float, up: float) -> tuple[list[float], list[float]]:

@@ -1,0 +1,335 @@
+"""The risk map: the position grid against an independent forward kinematics of the task's path, the
+highest-safe-speed rule on hand-made rows, a tiny map end to end (local and Dask give the same
+files), the figure's layout, and the same sweep on a second robot through --base."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from test_figures import check_layout
+
+from vphri_mj import risk_map
+from vphri_mj.errors import ConfigError
+from vphri_mj.sweep import load_sweep, run_sweep, sweep_from_dict, sweep_to_toml, validate, with_base
+
+# --- an independent flange path: UR's published standard DH and the paper's sixth-order scaling -----
+
+#: UR's standard DH (d, a, alpha) from Universal Robots' "DH parameters for calculations of kinematics
+#: and dynamics" (UR3, UR5e tables); the world frame is UR's base frame (models/*/README.md).
+UR_DH = {
+    "ur3": [(0.1519, 0, math.pi / 2), (0, -0.24365, 0), (0, -0.21325, 0), (0.11235, 0, math.pi / 2),
+            (0.08535, 0, -math.pi / 2), (0.0819, 0, 0)],
+    "ur5e": [(0.1625, 0, math.pi / 2), (0, -0.425, 0), (0, -0.3922, 0), (0.1333, 0, math.pi / 2),
+             (0.0997, 0, -math.pi / 2), (0.0996, 0, 0)],
+}
+
+
+def flange_dh(dh, q) -> np.ndarray:
+    """The flange position [m] by standard DH: T = prod Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)."""
+    t = np.eye(4)
+    for (d, a, alpha), th in zip(dh, q, strict=True):
+        c, s, ca, sa = math.cos(th), math.sin(th), math.cos(alpha), math.sin(alpha)
+        t = t @ np.array([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s], [0, sa, ca, d], [0, 0, 0, 1]])
+    return t[:3, 3]
+
+
+def independent_path(cfg, n: int = 20001) -> np.ndarray:
+    """The flange path of a joint-space motion q0 + s(tau) (qf - q0), s the paper's sixth order
+    15 tau^4 - 24 tau^5 + 10 tau^6 (trajectory.order = 6), sampled 50 times finer than the grid's."""
+    assert cfg.trajectory.order == 6
+    tau = np.linspace(0, 1, n)
+    s = 15 * tau**4 - 24 * tau**5 + 10 * tau**6
+    q0, qf = np.array(cfg.trajectory.q0), np.array(cfg.trajectory.qf)
+    return np.array([flange_dh(UR_DH[cfg.robot.model], q0 + si * (qf - q0)) for si in s])
+
+
+def measured_back(path: np.ndarray, along: float, pos, yaw: float):
+    """(along-track offset, across, up [m], |cos| of the face normal to the travel) of a body part at `pos`
+    measured from the path point at `along` of its length, in that point's horizontal travel frame (the
+    direction of a chord 0.5 mm long centred on the point, one-sided at the ends)."""
+    s = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+
+    def at(x):
+        return np.array([np.interp(x, s, path[:, i]) for i in range(3)])
+
+    target = along * s[-1]
+    point = at(target)
+    chord = at(min(target + CHORD_M / 2, s[-1])) - at(max(target - CHORD_M / 2, 0.0))
+    h = chord[:2] / np.linalg.norm(chord[:2])
+    left = np.array([-h[1], h[0]])
+    d = np.asarray(pos) - point
+    normal = np.array([-math.sin(yaw), math.cos(yaw)])  # the box's local y: its thinner half extent here
+    return float(d[:2] @ h), float(d[:2] @ left), float(d[2]), abs(float(normal @ h))
+
+
+#: The chord giving the independent travel direction [m]: off the tangent by at most kappa x 0.25 mm
+#: = 0.8 mrad at the path's ends (radius 0.3 m; centred chords elsewhere are off by far less).
+CHORD_M = 5e-4
+
+
+GRID_DOC = {
+    "name": "grid-geometry",
+    "base": "paper-B",
+    "axis": [{"key": "wall.pos", "grid": {"along": [0.0, 0.35, 0.8, 1.0], "across": [-0.1, 0.0, 0.07],
+                                          "up": [-0.05, 0.0, 0.1]}},
+             {"keys": ["trajectory.t_final", "duration"], "values": [[2.0, 2.0], [1.0, 1.0]]}],
+}
+
+# Tolerances. Positions are rounded to 1 um. The grid samples the path at 401 points (about 1-2 mm apart
+# on these 0.4-0.7 m paths, whose flange turns on radii of 0.3 m and more): a point interpolated on a
+# chord lies within the sagitta (1.7 mm)^2 / (8 x 0.3 m) = 1.2 um of the curve, and the chords' arc
+# length is short by (1.7 mm / 0.3 m)^2 / 24 = 1.3e-6 of it (1 um). The grid's travel direction is the
+# mean of two chords (the tangent to second order); this test's own chord (CHORD_M) is off the tangent by
+# up to 0.8 mrad at the ends. So: the point on the path to 5 um; an offset of length r to 5 um + 1 mrad x r
+# (1 mrad: the test's 0.8 plus the grid's second-order error); the face normal along the travel to 1 mrad.
+TOL_POINT_M = 5e-6
+TOL_DIRECTION_RAD = 1e-3
+
+
+@pytest.mark.parametrize("base", ["paper-B", "ur5e-B"])
+def test_the_grid_lies_where_the_forward_kinematics_of_the_path_says(base):
+    sweep = sweep_from_dict(GRID_DOC)
+    if base != "paper-B":
+        sweep = with_base(sweep, base)  # the same file on another robot: its own path
+    plan = validate(sweep)
+    assert len(plan) == 4 * 3 * 3 * 2
+    cfg = plan[0][2]
+    path = independent_path(cfg)
+    seen = set()
+    for _, params, run_cfg in plan:
+        along, across, up = (params[c] for c in risk_map.COLUMNS)
+        pos, euler = params["wall.pos"], params["wall.euler"]
+        assert list(run_cfg.wall.pos) == pos and list(run_cfg.wall.euler) == euler  # the run gets them
+        assert euler[:2] == [0.0, 0.0]  # upright
+        track, across_m, up_m, facing = measured_back(path, along, pos, euler[2])
+        bound = TOL_POINT_M + TOL_DIRECTION_RAD * math.hypot(across, up)
+        assert abs(track) < bound, (along, across, up, track)
+        assert across_m == pytest.approx(across, abs=bound)
+        assert up_m == pytest.approx(up, abs=TOL_POINT_M)
+        assert facing == pytest.approx(1.0, abs=1 - math.cos(TOL_DIRECTION_RAD))
+        seen.add((along, across, up, tuple(pos)))
+    assert len(seen) == 4 * 3 * 3  # the speed does not move the body part (fractions of the length, not time)
+    # The ends of the grid are the ends of the path.
+    start = next(p for _, p, _ in plan if p["wall.pos.along"] == 0.0 and p["wall.pos.across"] == 0.0
+                 and p["wall.pos.up"] == 0.0)
+    np.testing.assert_allclose(start["wall.pos"], path[0], atol=TOL_POINT_M)
+
+
+def test_a_path_in_a_vertical_stretch_borrows_the_nearest_horizontal_direction():
+    # A pick: 0.1 m down, then 0.2 m along +x. On the descent the travel direction is +x (the next
+    # horizontal stretch), so "across" is +y there too.
+    down = np.column_stack([np.zeros(101), np.zeros(101), np.linspace(0.3, 0.2, 101)])
+    along = np.column_stack([np.linspace(0, 0.2, 201), np.zeros(201), np.full(201, 0.2)])
+    p = risk_map.Path3(np.vstack([down, along[1:]]))
+    assert p.length == pytest.approx(0.3, abs=1e-12)
+    pos, euler = risk_map.place(p, (0.2, 0.05, 0.3), 1 / 6, 0.04, 0.01)  # half way down
+    np.testing.assert_allclose(pos, [0.0, 0.04, 0.26], atol=1e-9)
+    assert euler == [0.0, 0.0, pytest.approx(-math.pi / 2)]  # local y (the thin side) along +x
+    _, euler_x = risk_map.place(p, (0.05, 0.2, 0.3), 0.9, 0.0, 0.0)
+    assert euler_x == [0.0, 0.0, 0.0]  # local x thinner: it turns to the travel instead
+    with pytest.raises(ConfigError, match="only vertically"):
+        risk_map.Path3(down)
+
+
+@pytest.mark.parametrize("grid, match", [
+    ({"along": [1.5]}, "grid.along value 1.5"),
+    ({"across": [0.0]}, "needs along"),
+    ({"along": [0.5], "sideways": [0.1]}, "unknown key"),
+    ({"along": [0.5, 0.5]}, "twice"),
+    ({"along": [0.5], "up": ["high"]}, "grid.up value 'high'"),
+])
+def test_a_bad_grid_is_refused_naming_the_axis_and_value(grid, match):
+    doc = {"name": "bad", "base": "paper-B", "axis": [{"key": "wall.pos", "grid": grid}]}
+    with pytest.raises(ConfigError, match=f"axis 1: .*{match}"):
+        sweep_from_dict(doc)
+
+
+def test_the_grid_owns_the_body_parts_pose():
+    doc = {"name": "bad", "base": "paper-B", "axis": [{"key": "wall.pos", "grid": {"along": [0.5]}},
+                                                     {"key": "wall.euler", "values": [[0, 0, 0]]}]}
+    with pytest.raises(ConfigError, match="axis 2: wall.euler is set by the position grid of axis 1"):
+        sweep_from_dict(doc)
+
+
+def test_the_sweep_file_reads_back_with_its_grid():
+    sweep = sweep_from_dict(GRID_DOC)
+    import tomllib
+
+    doc = tomllib.loads(sweep_to_toml(sweep))
+    doc["base"] = "paper-B"
+    back = sweep_from_dict(doc)
+    assert back.axes == sweep.axes
+    assert doc["axis"][0] == {"key": "wall.pos", "grid": GRID_DOC["axis"][0]["grid"]}
+
+
+# --- the highest safe speed scaling -------------------------------------------------------------------
+
+
+def test_highest_safe_rule():
+    # Safe up to 1.5, unsafe at 2: 1.5.
+    assert risk_map.highest_safe([(2.0, False), (0.5, True), (1.0, True), (1.5, True)])[:2] == (1.5, "")
+    # Every speed safe: the fastest, as a lower bound.
+    best, note, nm = risk_map.highest_safe([(0.5, True), (1.0, True)])
+    assert (best, nm) == (1.0, False) and note.startswith("at least")
+    # Unsafe at the slowest: nothing is safe, whatever is above.
+    best, note, nm = risk_map.highest_safe([(0.5, False), (1.0, True)])
+    assert best is None and note.startswith("none") and nm
+    # Non-monotone: unsafe at 1, safe again at 1.5: the chain ends at 0.5, flagged.
+    best, note, nm = risk_map.highest_safe([(0.5, True), (1.0, False), (1.5, True), (2.0, False)])
+    assert (best, nm) == (0.5, True) and "non-monotone" in note
+    # A failed run is not known to be safe: it ends the chain.
+    best, _, nm = risk_map.highest_safe([(0.5, True), (1.0, None), (1.5, True)])
+    assert (best, nm) == (0.5, True)
+
+
+HAND = {"iso_transient_limit_N": "280.0", "iso_quasi_static_limit_N": "140.0"}
+
+
+def _row(rid, along, case, t_final, peak, final, status="ok", error=""):
+    ok = status == "ok"
+    return {"run_id": rid, "wall.pos.along": str(along), "wall.pos.across": "0.0", "wall.pos.up": "0.0",
+            "wall.pos": "[0.1, -0.3, 0.25]", "wall.euler": "[0.0, 0.0, -1.0]", "wall.body_region": "hand",
+            "case": case, "trajectory.t_final": str(t_final), "duration": str(t_final), "status": status,
+            "error": error, "body_region": "hand" if ok else "",
+            **({**HAND, "peak_contact_force_N": str(peak), "final_contact_force_N": str(final),
+                "peak_over_transient_limit": str(peak / 280.0),
+                "peak_within_transient_limit": str(peak <= 280.0),
+                "final_within_quasi_static_limit": str(final <= 140.0)} if ok else {})}
+
+
+TABLE_DOC = {"name": "hand-made", "base": "paper-B",
+             "axis": [{"key": "wall.pos", "grid": {"along": [0.5, 0.9]}}, {"key": "case", "values": ["A", "B"]},
+                      {"keys": ["trajectory.t_final", "duration"],
+                       "values": [[4.0, 4.0], [2.0, 2.0], [1.3333333333, 1.3333333333], [1.0, 1.0]]}]}
+
+
+def test_the_table_on_hand_made_rows():
+    sweep = sweep_from_dict(TABLE_DOC)
+    # paper-B's T_f is 2 s: T_f 4, 2, 1.333, 1 s are speed scalings 0.5, 1, 1.5, 2.
+    rows = [
+        # along 0.5, A: safe to 1.5 (the final force breaks it at 2, the peak stays within).
+        _row("00000", 0.5, "A", 4.0, 100, 10), _row("00001", 0.5, "A", 2.0, 150, 20),
+        _row("00002", 0.5, "A", 1.3333333333, 200, 30), _row("00003", 0.5, "A", 1.0, 250, 150),
+        # along 0.5, B: non-monotone (unsafe at 1, safe at 1.5).
+        _row("00004", 0.5, "B", 4.0, 100, 0), _row("00005", 0.5, "B", 2.0, 300, 0),
+        _row("00006", 0.5, "B", 1.3333333333, 270, 0), _row("00007", 0.5, "B", 1.0, 400, 0),
+    ] + [_row(f"{8 + i:05d}", 0.9, case, t, None, None, status="failed", error="ConfigError: the arm starts inside")
+         for i, (case, t) in enumerate((c, t) for c in "AB" for t in (4.0, 2.0, 1.3333333333, 1.0))]
+    entries = risk_map.table(sweep, rows)
+    assert [(e["along_fraction"], e["case"]) for e in entries] == [(0.5, "A"), (0.5, "B"), (0.9, "A"), (0.9, "B")]
+    a, b, fa, _ = entries
+    assert a["highest_safe_speed_scale"] == 1.5 and a["non_monotone"] is False
+    assert a["speed_scales_tried"] == "0.5 1 1.5 2"
+    # The verdict is the run at the task's own speed (scaling 1, T_f = 2 s); the worst over all beside it.
+    assert a["verdict_speed_scale"] == 1.0 and a["peak_contact_force_N"] == 150.0
+    assert a["peak_over_transient_limit"] == pytest.approx(150 / 280)
+    assert a["max_peak_over_transient_limit"] == pytest.approx(250 / 280)
+    assert b["highest_safe_speed_scale"] == 0.5 and b["non_monotone"] is True and "non-monotone" in b["note"]
+    assert b["peak_within_transient_limit"] is False
+    assert fa["status"] == "failed" and fa["highest_safe_speed_scale"] is None and "inside" in fa["note"]
+    assert (a["base"], a["robot"], a["x_m"], a["yaw_rad"]) == ("paper-B", "ur3", 0.1, -1.0)
+    text = risk_map.csv_text(entries)
+    head, *lines = list(csv.reader(text.splitlines()))
+    assert tuple(head) == risk_map.CSV_COLUMNS and len(lines) == 4
+    assert dict(zip(head, lines[0], strict=True))["highest_safe_speed_scale"] == "1.5"
+    assert dict(zip(head, lines[2], strict=True))["highest_safe_speed_scale"] == ""
+
+
+def test_the_figure_hides_nothing_and_colours_by_the_highest_safe_speed(captured, tmp_path):
+    sweep = sweep_from_dict(TABLE_DOC)
+    rows = [_row(f"{i:05d}", along, case, t, peak, 10)
+            for i, (along, case, t, peak) in enumerate(
+                (al, c, t, p) for al in (0.5, 0.9) for c in "AB"
+                for t, p in ((4.0, 100), (2.0, 200 if c == "A" else 300), (1.3333333333, 260), (1.0, 300)))]
+    rows[8:12] = [_row(f"{8 + i:05d}", 0.9, "A", t, None, None, status="failed", error="inside")
+                  for i, t in enumerate((4.0, 2.0, 1.3333333333, 1.0))]
+    written = risk_map.write(sweep, rows, tmp_path, lambda fig, path: captured.append(fig) or str(path))
+    assert set(written) == {"risk_map.csv", "risk_map.png"}
+    (fig,) = captured
+    check_layout(fig, "risk_map.png")
+    panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert len(panels) == 4  # one region: a top and a side view for each of the two cases
+    titles = [ax.get_title() for ax in panels]
+    assert titles[0].startswith("case A, hand: top view") and titles[1].startswith("case B, hand: top view")
+    assert titles[2].startswith("case A, hand: side view")
+    # Case A: safe to 1.5 at along 0.5 (a dot coloured 1.5), failed at 0.9 (a grey x, no colour).
+    dots = [c for c in panels[0].collections if c.get_array() is not None]
+    assert [float(v) for c in dots for v in c.get_array()] == [1.5]
+    # Case B: 0.5 at both positions (its peak passes 280 N at scaling 1).
+    dots = [c for c in panels[1].collections if c.get_array() is not None]
+    assert [float(v) for c in dots for v in c.get_array()] == [0.5, 0.5]
+    # Every panel's path is the base's flange path.
+    path = risk_map.flange_path(validate(sweep)[0][2])
+    np.testing.assert_allclose(panels[0].get_lines()[0].get_xydata(), path[:, :2])
+
+
+# --- end to end ---------------------------------------------------------------------------------------
+
+TINY = {
+    "name": "tiny-risk-map",
+    "base": "paper-B",
+    "axis": [{"key": "wall.pos", "grid": {"along": [0.1, 0.5], "across": [0.0], "up": [0.0]}},
+             {"key": "wall.body_region", "values": ["hand"]},
+             {"key": "case", "values": ["B"]},
+             {"keys": ["trajectory.t_final", "duration"], "values": [[2.0, 2.0], [1.0, 1.0]]}],
+}
+
+
+def _read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    sweep = sweep_from_dict(TINY)
+    local = run_sweep(sweep, tmp_path / "local", workers=2, log=lambda *_: None)
+    assert local["complete"] and local["runs"] == 4
+    for name in ("risk_map.csv", "risk_map.png"):
+        assert (tmp_path / "local" / name).is_file()
+    entries = _read(tmp_path / "local" / "risk_map.csv")
+    assert len(entries) == 2
+    start, mid = entries
+    # 10 % of the way (41 mm) the arm's wrist is already inside the 0.1 m thick box: a finding, not an error.
+    assert start["status"] == "failed" and "starts inside" in start["note"]
+    assert mid["status"] == "ok" and mid["speed_scales_tried"] == "1 2"
+    runs = [r for r in _read(tmp_path / "local" / "results.csv") if r["wall.pos.along"] == "0.5"]
+    safe = [r["peak_within_transient_limit"] == "True" and r["final_within_quasi_static_limit"] == "True"
+            for r in runs]
+    expected = risk_map.highest_safe(list(zip([1.0, 2.0], safe, strict=True)))[0]
+    assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
+    assert float(mid["peak_contact_force_N"]) == float(runs[0]["peak_contact_force_N"])  # scaling 1: T_f 2 s
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda *_: None)
+    assert dask["complete"]
+    for name in ("results.csv", "risk_map.csv"):
+        assert (tmp_path / "dask" / name).read_text() == (tmp_path / "local" / name).read_text()
+
+
+def test_the_built_in_risk_map_on_another_robot_by_base(tmp_path, capsys):
+    from vphri_mj.cli import main
+
+    sweep = load_sweep("risk-map")
+    plan = validate(with_base(sweep, "ur5e-B"))
+    assert len(plan) == len(validate(sweep))
+    ur3 = {tuple(p["wall.pos"]) for _, p, _ in validate(sweep)}
+    ur5e = {tuple(p["wall.pos"]) for _, p, cfg in plan}
+    assert {cfg.robot.model for _, _, cfg in plan} == {"ur5e"} and not ur3 & ur5e  # its own path
+    # The CLI on a tiny file: --base is recorded, resumes, and another base is refused in its directory.
+    path = tmp_path / "tiny.toml"
+    path.write_text('name = "tiny"\nbase = "paper-B"\n[[axis]]\nkey = "wall.pos"\n'
+                    'grid = { along = [0.6], across = [0.0], up = [0.0] }\n[[axis]]\nkey = "case"\n'
+                    'values = ["A"]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--base", "ur5e-B", "--out", str(out), "--workers", "1"]) == 0
+    assert "ur5e-B" in (out / "sweep.toml").read_text() and 'model = "ur5e"' in (out / "base.toml").read_text()
+    (entry,) = _read(out / "risk_map.csv")
+    assert entry["robot"] == "ur5e" and entry["base"] == "ur5e-B"
+    assert main(["sweep", str(path), "--base", "ur5e-B", "--out", str(out)]) == 0  # nothing left to do
+    capsys.readouterr()
+    assert main(["sweep", str(path), "--base", "panda-B", "--out", str(out)]) == 2  # bad input, no traceback
+    assert "another sweep's results" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--base", "no-such-robot", "--out", str(tmp_path / "other")]) == 2
+    assert "--base: unknown" in capsys.readouterr().err and not (tmp_path / "other").exists()
