@@ -73,9 +73,10 @@ def test_broad_phase_never_misses_a_penetration():
         mujoco.mj_kinematics(m, d)
         for i, g in enumerate(p.arm_geoms):
             xm = d.geom_xmat[g]
+            wg = p.part_geom[0]
             bound = wall.penetration_bound(d.geom_xpos[g], (xm[2], xm[5], xm[8]), p.half_len[i], p.radius[i],
-                                           p.center, p.rot, p.half)
-            depth = -mujoco.mj_geomDistance(m, d, g, p.wall_geom, 0.5, fromto)
+                                           d.geom_xpos[wg], d.geom_xmat[wg], p.half[0])
+            depth = -mujoco.mj_geomDistance(m, d, g, wg, 0.5, fromto)
             assert depth <= bound + 1e-9
             checked += depth > 0
     assert checked > 20  # the sample did include penetrations

@@ -77,32 +77,122 @@ def retreat(model: mujoco.MjModel, qpos_idx: np.ndarray, rec) -> dict:
         out.append(d.xpos[body] + rot @ local)
     return {"retreat_m": float(normal @ (out[1] - out[0]))}
 
-def impact_estimate(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, wall_cfg, rec) -> dict:
-    """Two models of the impact at the first contact of a recording: the undamped closed form
-    v_n sqrt(Ks m_eff), and one mass on the damped Eq. 13 wall (damped_impact: its peak, the
-    peak's time after contact, the contact's duration, the damping ratio).
+def reduced_mass(m_r: float, m_h: float | None) -> float:
+    """The two-body reduced mass mu = (1/m_R + 1/m_H)^-1 [kg] (ISO/TS 15066's transient model); m_H None
+    (a clamped part: the support does not move) gives m_R."""
+    if m_h is None or not math.isfinite(m_h):
+        return m_r
+    if not math.isfinite(m_r):
+        return m_h
+    return 1.0 / (1.0 / m_r + 1.0 / m_h)
 
-    v_n: the contact point's approach speed along the wall normal; m_eff = 1 / (n^T J M^-1 J^T n)
-    of this case's link model (joint armature of the case; case B's rotor is behind the spring).
-    """
-    touching = np.flatnonzero(rec["n_contacts"] > 0)
-    body = int(rec["contact_body"][touching[0]]) if touching.size else -1
-    if body < 0:
-        return {}
-    k = int(touching[0])
-    m = model
-    d = mujoco.MjData(m)
+
+def _first_contact(rec, name: str) -> int | None:
+    """The first step at which the arm is inside body part `name` (its recorded depth > 0)."""
+    inside = np.flatnonzero(rec[f"{name}_penetration"] > 0)
+    return int(inside[0]) if inside.size else None
+
+
+def contact_at(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, name: str, part, rec,
+               k: int) -> dict:
+    """The two-body model of the contact of body part `name` at step k of a recording.
+
+    m_R = 1 / (n^T J M^-1 J^T n) of this case's link model at the contact point (joint armature of the
+    case; case B's rotor is behind the spring); m_H the part's effective mass (transient) or none
+    (clamped: the support holds it); mu = (1/m_R + 1/m_H)^-1; v_rel the arm's approach speed along the
+    normal relative to the part (a transient part's velocity from its recorded centre, the step
+    before). The closed form F = v_rel sqrt(k mu) (ISO/TS 15066's energy balance: undamped tissue, no
+    controller force during the contact) and the damped one-mass model on mu (damped_impact: mu x'' +
+    D x' + Ks x = 0 is the relative motion of the two masses)."""
+    d = mujoco.MjData(model)
     d.qpos[qpos_idx] = rec["q"][k]
     d.qvel[dof_idx] = rec["qd"][k]
-    mujoco.mj_forward(m, d)
-    point, normal = rec["contact_point"][k], rec["contact_normal"][k]
-    m_eff = effective_mass(m, d, point, normal, body)
-    jacp = np.zeros((3, m.nv))
-    mujoco.mj_jac(m, d, jacp, None, point, body)
-    v_n = -float(normal @ jacp @ d.qvel)
-    out = {"impact_normal_speed_m_s": v_n, "impact_effective_mass_kg": m_eff,
-           "impact_body": mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body),
-           "impact_closed_form_peak_N": v_n * float(np.sqrt(wall_cfg.ks * m_eff))}
-    if v_n > 0:  # the arm moving into the wall (a contact that starts at rest has no impact)
-        out.update(damped_impact(v_n, wall_cfg.ks, wall_cfg.damping, m_eff))
+    mujoco.mj_forward(model, d)
+    point, normal = rec[f"{name}_point"][k], rec[f"{name}_normal"][k]
+    body = int(rec[f"{name}_body"][k])
+    m_r = effective_mass(model, d, point, normal, body)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jac(model, d, jacp, None, point, body)
+    pos = rec[f"{name}_position"]
+    v_part = (pos[k] - pos[k - 1]) / (rec["t"][1] - rec["t"][0]) if k > 0 and rec.length > 1 else np.zeros(3)
+    v_rel = -float(normal @ jacp @ d.qvel) + float(normal @ v_part)
+    m_h = part.m_h if part.transient else None
+    mu = reduced_mass(m_r, m_h)
+    out = {"approach_speed_m_s": v_rel, "robot_effective_mass_kg": m_r, "human_effective_mass_kg": m_h,
+           "reduced_mass_kg": mu, "arm_body": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body),
+           "closed_form_peak_N": v_rel * float(np.sqrt(part.ks * mu)) if v_rel > 0 else None}
+    if v_rel > 0 and math.isfinite(mu):
+        out.update(damped_impact(v_rel, part.ks, part.damping, mu))
     return out
+
+
+def impact_estimate(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, parts, rec) -> dict:
+    """Two models of the impact at the recording's first contact (of any body part; `parts` is the
+    scenario's ((name, config), ...)): the closed form v sqrt(Ks mu) and the damped model on mu
+    (contact_at), as the summary's impact_* keys. For a clamped part mu is m_R, the arm's effective
+    mass (the single wall's model before body parts could move)."""
+    firsts = [(k, name, part) for name, part in parts if (k := _first_contact(rec, name)) is not None]
+    if not firsts:
+        return {}
+    k, name, part = min(firsts, key=lambda x: x[0])
+    c = contact_at(model, qpos_idx, dof_idx, name, part, rec, k)
+    out = {"impact_normal_speed_m_s": c["approach_speed_m_s"], "impact_effective_mass_kg": c["robot_effective_mass_kg"],
+           "impact_body": c["arm_body"], "impact_body_part": name,
+           "impact_closed_form_peak_N": c["approach_speed_m_s"] * float(np.sqrt(part.ks * c["reduced_mass_kg"]))}
+    out.update({k2: v for k2, v in c.items() if k2.startswith("impact_")})
+    return out
+
+
+def body_parts(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, parts, rec, final_window: float,
+               impact_window: float) -> list[dict]:
+    """Each body part's own record in the summary: its contact (first, peak, final, depth, how far a
+    transient part was pushed), the two-body model at its first contact (contact_at) and its ISO/TS
+    15066 verdict (iso.verdict: peak against the transient limit, final against the quasi-static one)."""
+    from . import iso
+
+    t = rec["t"]
+    dt = float(t[1] - t[0]) if rec.length > 1 else 0.0
+    n_final = max(1, int(round(final_window / dt))) if dt > 0 else 1
+    out = []
+    for name, part in parts:
+        force = rec[f"{name}_force_norm"]
+        pos = rec[f"{name}_position"]
+        k0 = _first_contact(rec, name)
+        entry = {"name": name, "mount": part.mount, "body_region": part.body_region,
+                 "stiffness_N_per_m": part.ks, "damping_N_s_per_m": part.damping,
+                 "human_effective_mass_kg": part.m_h if part.transient else None,
+                 "hold_stiffness_N_per_m": hold_stiffness(part),
+                 "peak_contact_force_N": float(force.max()) if force.size else 0.0,
+                 "peak_contact_force_time_s": float(t[int(np.argmax(force))]) if force.size and force.max() > 0 else None,
+                 "final_contact_force_N": float(force[-n_final:].mean()) if force.size else 0.0,
+                 "first_contact_time_s": float(t[k0]) if k0 is not None else None,
+                 "max_penetration_m": float(rec[f"{name}_penetration"].max()) if force.size else 0.0,
+                 "max_displacement_m": float(np.max(np.linalg.norm(pos - pos[0], axis=1))) if force.size else 0.0}
+        if k0 is not None:
+            k1 = k0 + int(round(impact_window / dt))
+            entry["impact_peak_force_N"] = float(force[k0:k1].max())
+            entry.update(contact_at(model, qpos_idx, dof_idx, name, part, rec, k0))
+        else:
+            entry.update({"impact_peak_force_N": None, "approach_speed_m_s": None, "robot_effective_mass_kg": None,
+                          "reduced_mass_kg": None, "closed_form_peak_N": None})
+        entry.update(iso.verdict(entry["peak_contact_force_N"], entry["final_contact_force_N"], part.body_region))
+        out.append(entry)
+    return out
+
+
+def worst(parts: list[dict]) -> dict | None:
+    """The body part nearest to (or furthest over) its ISO limits: the largest of peak / transient limit
+    and final / quasi-static limit."""
+    if not parts:
+        return None
+    return max(parts, key=lambda e: max(e["peak_over_transient_limit"],
+                                        e["final_contact_force_N"] / e["iso_quasi_static_limit_N"]))
+
+
+def hold_stiffness(part) -> float | None:
+    """A transient part's holding spring per axis [N/m] (bodies.hold_gains); None when clamped."""
+    if not part.transient:
+        return None
+    from .bodies import hold_gains
+
+    return hold_gains(part)[0]

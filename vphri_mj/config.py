@@ -218,9 +218,18 @@ class ControllerConfig:
             raise ConfigError(f"controller.feedforward: expected true or false, got {self.feedforward!r}")
 
 
+#: How a body part is held (wall.mount, body.mount): "clamped", pinned against a rigid support (the
+#: tissue spring-damper of Eq. 13 between the arm and a fixed surface: ISO/TS 15066's quasi-static
+#: case, and what a force-measuring device with the region's spring rate reproduces); "transient", a
+#: free mass m_H coupled to the arm by that tissue spring-damper, pushed away by the contact (the
+#: standard's transient case and its two-body model).
+MOUNTS = ("clamped", "transient")
+
+
 @dataclass(frozen=True)
 class WallConfig:
-    """The wall: a box, its pose and its contact law (Eq. 13 by default)."""
+    """A body part: a box, its pose, its ISO/TS 15066 region, how it is held, and its tissue's contact law
+    (Eq. 13 by default)."""
 
     pos: tuple[float, float, float] = (0.0, -0.35, 0.25)  # centre in the world frame [m]
     euler: tuple[float, float, float] = (0.0, 0.0, 0.0)  # xyz Euler angles [rad]
@@ -230,20 +239,36 @@ class WallConfig:
     stiffness: float | None = None  # Ks [N/m]; unset: the body region's effective spring constant
     damping: float = 0.0  # D [N s/m]
     enabled: bool = True  # false: no wall at all (free motion)
+    mount: str = "clamped"  # "clamped": against a rigid support; "transient": a free mass m_H, pushed away
+    human_mass: float | None = None  # transient: m_H [kg]; unset: the body region's effective mass
+    hold_frequency: float = 1.0  # transient: natural frequency [Hz] of the weak spring holding the part in place
+    hold_damping_ratio: float = 1.0  # transient: damping ratio of that spring [1]
 
     def __post_init__(self):
-        object.__setattr__(self, "pos", _vec("wall.pos", self.pos, 3))
-        object.__setattr__(self, "euler", _vec("wall.euler", self.euler, 3))
-        object.__setattr__(self, "size", _vec("wall.size", self.size, 3, positive=True))
-        _choice("wall.contact_model", self.contact_model, CONTACT_MODELS)
+        where = self._where()
+        object.__setattr__(self, "pos", _vec(f"{where}.pos", self.pos, 3))
+        object.__setattr__(self, "euler", _vec(f"{where}.euler", self.euler, 3))
+        object.__setattr__(self, "size", _vec(f"{where}.size", self.size, 3, positive=True))
+        _choice(f"{where}.contact_model", self.contact_model, CONTACT_MODELS)
         from .iso import REGIONS
 
-        _choice("wall.body_region", self.body_region, tuple(REGIONS))
+        _choice(f"{where}.body_region", self.body_region, tuple(REGIONS))
         if self.stiffness is not None:
-            object.__setattr__(self, "stiffness", _num("wall.stiffness", self.stiffness, lo=0.0, lo_open=True))
-        object.__setattr__(self, "damping", _num("wall.damping", self.damping, lo=0.0))
+            object.__setattr__(self, "stiffness", _num(f"{where}.stiffness", self.stiffness, lo=0.0, lo_open=True))
+        object.__setattr__(self, "damping", _num(f"{where}.damping", self.damping, lo=0.0))
         if not isinstance(self.enabled, bool):
-            raise ConfigError(f"wall.enabled: expected true or false, got {self.enabled!r}")
+            raise ConfigError(f"{where}.enabled: expected true or false, got {self.enabled!r}")
+        _choice(f"{where}.mount", self.mount, MOUNTS)
+        if self.human_mass is not None:
+            object.__setattr__(self, "human_mass", _num(f"{where}.human_mass", self.human_mass, lo=0.0, lo_open=True,
+                                                        hi=1000.0))
+        object.__setattr__(self, "hold_frequency", _num(f"{where}.hold_frequency", self.hold_frequency, lo=0.0,
+                                                        lo_open=True, hi=100.0))
+        object.__setattr__(self, "hold_damping_ratio", _num(f"{where}.hold_damping_ratio", self.hold_damping_ratio,
+                                                            lo=0.0, hi=100.0))
+
+    def _where(self) -> str:
+        return "wall"
 
     @property
     def ks(self) -> float:
@@ -251,6 +276,42 @@ class WallConfig:
         from .iso import REGIONS
 
         return self.stiffness if self.stiffness is not None else REGIONS[self.body_region].stiffness_N_per_m
+
+    @property
+    def transient(self) -> bool:
+        return self.mount == "transient"
+
+    @property
+    def m_h(self) -> float:
+        """The body part's effective mass m_H in use [kg] (transient): `human_mass`, or the region's."""
+        from .iso import REGIONS
+
+        return self.human_mass if self.human_mass is not None else REGIONS[self.body_region].mass_kg
+
+
+#: The name the [wall] section's body part goes by (in the model, the recording and the summary).
+WALL_NAME = "wall"
+
+
+@dataclass(frozen=True)
+class BodyConfig(WallConfig):
+    """One more body part (a ``[[body]]`` table): the same keys as [wall], and a name."""
+
+    name: str = ""  # letters, digits and -_. only: it names the part's model body, columns and summary entry
+
+    def __post_init__(self):
+        from .outputs import safe_name
+
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"body.name: every [[body]] needs a name (e.g. name = \"hand\"), got {self.name!r}")
+        safe_name(f"body[{self.name!r}].name", self.name)
+        if self.name == WALL_NAME:
+            raise ConfigError(f"body.name: {WALL_NAME!r} is the [wall] section's body part; give this one another "
+                              "name")
+        super().__post_init__()
+
+    def _where(self) -> str:
+        return f"body.{self.name}"
 
 
 @dataclass(frozen=True)
@@ -305,7 +366,8 @@ class ScenarioConfig:
     robot: RobotConfig = field(default_factory=RobotConfig)
     joint: JointConfig = field(default_factory=JointConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
-    wall: WallConfig = field(default_factory=WallConfig)
+    wall: WallConfig | None = None  # the [wall] body part; unset: the default wall, or none when `bodies` are given
+    bodies: tuple[BodyConfig, ...] = ()  # more body parts ([[body]] tables)
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
 
@@ -323,7 +385,39 @@ class ScenarioConfig:
         if not isinstance(self.model, str) or not self.model or any(ord(c) < 32 for c in self.model):
             raise ConfigError(f"model: expected a bundled model name or an MJCF file path (no control "
                               f"characters), got {self.model!r}")
+        self._resolve_bodies()
         self._resolve_robot()
+
+    def _resolve_bodies(self) -> None:
+        """The body parts: [wall] (unset: the default wall, or none when [[body]] tables are given) and the
+        [[body]] tables, uniquely named; MuJoCo's native contact only for a scene whose one part is [wall]."""
+        bodies = self.bodies
+        if isinstance(bodies, BodyConfig) or not isinstance(bodies, (tuple, list)) or \
+                not all(isinstance(b, BodyConfig) for b in bodies):
+            raise ConfigError(f"body: expected a list of [[body]] tables (BodyConfig), got {bodies!r}")
+        object.__setattr__(self, "bodies", tuple(bodies))
+        if self.wall is None:
+            object.__setattr__(self, "wall", WallConfig(enabled=not bodies))
+        elif not isinstance(self.wall, WallConfig) or isinstance(self.wall, BodyConfig):
+            raise ConfigError(f"wall: expected a [wall] table (WallConfig), got {self.wall!r}")
+        seen: set[str] = set()
+        for b in self.bodies:
+            if b.name in seen:
+                raise ConfigError(f"body.name: two [[body]] tables are named {b.name!r}; names must differ")
+            seen.add(b.name)
+        parts = self.body_parts
+        native = [name for name, part in parts if part.contact_model == "native"]
+        if native and (len(parts) > 1 or native != [WALL_NAME]):
+            where = "wall" if native[0] == WALL_NAME else f"body.{native[0]}"
+            raise ConfigError(f"{where}.contact_model: 'native' (MuJoCo's soft contact, read by the scene's one "
+                              "contact sensor) needs the [wall] to be the scene's only body part; with "
+                              f"{len(parts)} body parts use 'eq13'")
+
+    @property
+    def body_parts(self) -> tuple[tuple[str, WallConfig], ...]:
+        """The enabled body parts, (name, config): the [wall] first (named "wall"), then the [[body]] tables."""
+        parts = [(WALL_NAME, self.wall)] if self.wall is not None and self.wall.enabled else []
+        return tuple(parts + [(b.name, b) for b in self.bodies if b.enabled])
 
     def _resolve_robot(self) -> None:
         """Choose the robot (robot.model; the top-level `model` of older files names it too), check every
@@ -413,4 +507,5 @@ __all__ = [
     "SensorConfig",
     "TrajectoryConfig",
     "WallConfig",
+    "BodyConfig",
 ]

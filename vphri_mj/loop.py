@@ -18,7 +18,7 @@ component's step, reading and writing the named signals of recorder.Signals:
     trajectory.advance            the clocks, given the detection
     spring.transmit               rotor (Eq. 9); joint torque F (B) or tau_m (A), saturated -> jt
     plant.actuate                 jt into the actuators; estimators.remember (jt for the observer)
-    wall.eq13                     Eq. 13 force at the deepest arm point, J^T F (Eq. 12)
+    wall.eq13                     Eq. 13 force of each body part at its deepest arm point, J^T F (Eq. 12)
     mj_step2                      MuJoCo: forces, constraints, integration to q_{k+1}
     wall.native                   (MuJoCo's soft contact instead: read its force)
     recorder.record, exploded     row k; stop on a non-finite or exploding state
@@ -100,11 +100,12 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff
         if wa_p.mode == Contact.EQ13:
             wall.eq13(wa_p, wa_s, mp, dp, views.qvel, views.geom_xpos, views.geom_xmat, views.qfrc_applied,
                       sig.force, sig.point, sig.normal, sig.jtf, sig.force_norm, sig.penetration, sig.n_contacts,
-                      sig.contact_body)
+                      sig.contact_body, sig.parts)
         mj_step2(mp, dp)
         if wa_p.mode == Contact.NATIVE:
-            wall.native(wa_p, views.sensordata, views.qfrc_constraint, sig.force, sig.point, sig.normal, sig.jtf,
-                        sig.force_norm, sig.penetration, sig.n_contacts, sig.contact_body)
+            wall.native(wa_p, views.sensordata, views.qfrc_constraint, views.geom_xpos, sig.force, sig.point,
+                        sig.normal, sig.jtf, sig.force_norm, sig.penetration, sig.n_contacts, sig.contact_body,
+                        sig.parts)
         recorder.record(rec[k], k * dt, sig.q_true, sig.qd_true, sig.theta_k, sig.theta_dot_k, sig.frame)
         if exploded(views.qpos, views.qvel, views.qacc, sp_s.theta, sp_s.theta_dot, sig.force_norm[0]):
             return k

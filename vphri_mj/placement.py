@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from .errors import ConfigError
+from .config import WALL_NAME
 from .wall import moves
 
 #: How far (m) the distance query looks; only penetrations (negative distances) matter here.
@@ -42,29 +43,32 @@ def overlaps(model: mujoco.MjModel, data: mujoco.MjData, wall_geom: int) -> list
 
 
 def check(scenario) -> None:
-    """Refuse a scenario whose robot starts inside its wall (ConfigError naming the geom and the depth)."""
+    """Refuse a scenario whose robot starts inside one of its body parts (ConfigError naming the part, the
+    geom and the depth)."""
     cfg = scenario.cfg
-    if not cfg.wall.enabled:
-        return
     plant = scenario.plant
     data = mujoco.MjData(plant.model)
     data.qpos[plant.qpos_idx] = cfg.trajectory.q0
-    found = overlaps(plant.model, data, scenario.wall.geom)
-    if not found:
-        return
-    problems = []
-    fixed = [o for o in found if not o["moves"]]
-    moving = [o for o in found if o["moves"]]
-    if fixed:
-        o = fixed[0]
-        problems.append(f"it overlaps the robot's fixed {o['body']} (geom {o['geom']}, "
-                        f"{1000 * o['depth_m']:.1f} mm deep)")
-    if moving:
-        o = moving[0]
-        problems.append(f"the arm starts inside it: geom {o['geom']} of {o['body']} is {1000 * o['depth_m']:.1f} mm "
-                        f"deep at t = 0, an Eq. 13 force of {cfg.wall.ks * o['depth_m']:.0f} N at once"
-                        + (f" ({len(moving) - 1} more arm geoms inside too)" if len(moving) > 1 else ""))
-    raise ConfigError(f"wall.pos: the wall at {list(cfg.wall.pos)} (euler {list(cfg.wall.euler)}, half size "
-                      f"{list(cfg.wall.size)}) cannot start this scenario: " + "; ".join(problems)
-                      + ". A collision scenario starts out of contact: move the wall or change trajectory.q0 "
-                      "(`vphri frame SCENARIO` shows the start), or pass --force to run it anyway")
+    for part in scenario.wall.parts:
+        found = overlaps(plant.model, data, part.geom)
+        if not found:
+            continue
+        where = "wall" if part.name == WALL_NAME else f"body.{part.name}"
+        what = "the wall" if part.name == WALL_NAME else f"the body part {part.name!r}"
+        p = part.cfg
+        problems = []
+        fixed = [o for o in found if not o["moves"]]
+        moving = [o for o in found if o["moves"]]
+        if fixed:
+            o = fixed[0]
+            problems.append(f"it overlaps the robot's fixed {o['body']} (geom {o['geom']}, "
+                            f"{1000 * o['depth_m']:.1f} mm deep)")
+        if moving:
+            o = moving[0]
+            problems.append(f"the arm starts inside it: geom {o['geom']} of {o['body']} is {1000 * o['depth_m']:.1f} "
+                            f"mm deep at t = 0, an Eq. 13 force of {p.ks * o['depth_m']:.0f} N at once"
+                            + (f" ({len(moving) - 1} more arm geoms inside too)" if len(moving) > 1 else ""))
+        raise ConfigError(f"{where}.pos: {what} at {list(p.pos)} (euler {list(p.euler)}, half size "
+                          f"{list(p.size)}) cannot start this scenario: " + "; ".join(problems)
+                          + ". A collision scenario starts out of contact: move it or change trajectory.q0 "
+                          "(`vphri frame SCENARIO` shows the start), or pass --force to run it anyway")

@@ -48,6 +48,17 @@ FRAME: tuple[tuple[str, str, int | None, str], ...] = (
     ("n_contacts", "n_contacts", 1, "1"),
     ("contact_body", "contact_body", 1, "id"),
 )
+#: Per body part, after the frame's fixed signals (wall.PART_WIDTH values each), column names prefixed
+#: with the part's name ("wall_force_norm", "hand_position"): (suffix, width, unit).
+PART_COLUMNS: tuple[tuple[str, int, str], ...] = (
+    ("force", 3, "N"),  # the part's force on the arm
+    ("force_norm", 1, "N"),
+    ("penetration", 1, "m"),  # the arm's depth in it
+    ("position", 3, "m"),  # the centre of its box (a transient part moves)
+    ("point", 3, "m"),  # where its force acts (NaN without contact)
+    ("normal", 3, "1"),  # its outward normal there
+    ("body", 1, "id"),  # the arm's body it touches, -1 for none
+)
 #: Signals that are not recorded: MuJoCo's joint state, the sensed state, the rotor at the start of
 #: the step (recorded in the head), the spring torque before saturation.
 SCRATCH = ("q_true", "qd_true", "qacc_true", "q", "qd", "qdd", "theta_k", "theta_dot_k", "spring")
@@ -93,29 +104,39 @@ class Signals(NamedTuple):
     penetration: np.ndarray  # depth [m] (1)
     n_contacts: np.ndarray  # touching geoms (1)
     contact_body: np.ndarray  # the body touched, -1 for none (1)
+    parts: np.ndarray  # (body parts, PART_WIDTH): each part's PART_COLUMNS
 
 
 def _width(width: int | None, n: int) -> int:
     return n if width is None else width
 
 
-def new_signals(n: int) -> Signals:
-    """All signals, zero (contact_body -1), the recorded ones views of one frame."""
-    frame = np.zeros(sum(_width(w, n) for _, _, w, _ in FRAME))
+PART_WIDTH = sum(w for _, w, _ in PART_COLUMNS)
+
+
+def new_signals(n: int, parts: int = 1) -> Signals:
+    """All signals, zero (contact_body -1), the recorded ones views of one frame; `parts`: the number
+    of body parts (their block at the frame's end)."""
+    fixed = sum(_width(w, n) for _, _, w, _ in FRAME)
+    frame = np.zeros(fixed + parts * PART_WIDTH)
     views, c = {}, 0
     for field, _, width, _ in FRAME:
         size = _width(width, n)
         views[field] = frame[c:c + size]
         c += size
     views["contact_body"][0] = -1.0
+    views["parts"] = frame[fixed:].reshape(parts, PART_WIDTH)
+    views["parts"][:, 14] = -1.0
+    views["parts"][:, 8:11] = np.nan
     return Signals(frame=frame, **{name: np.zeros(n) for name in SCRATCH}, **views)
 
 
-def columns(n: int) -> list[Signal]:
-    """The recording's columns: the head, then the frame in order."""
+def columns(n: int, parts: tuple[str, ...] = ("wall",)) -> list[Signal]:
+    """The recording's columns: the head, then the frame in order, then each body part's."""
     head = [Signal("t", 1, "s"), Signal("q", n, "rad"), Signal("qd", n, "rad/s"), Signal("theta", n, "rad"),
             Signal("theta_dot", n, "rad/s")]
-    return head + [Signal(name, _width(width, n), unit) for _, name, width, unit in FRAME]
+    per_part = [Signal(f"{name}_{suffix}", width, unit) for name in parts for suffix, width, unit in PART_COLUMNS]
+    return head + [Signal(name, _width(width, n), unit) for _, name, width, unit in FRAME] + per_part
 
 
 @jit(inline=True)

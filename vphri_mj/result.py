@@ -39,12 +39,14 @@ class Result:
     """The recorded time series of a run (``result["q"]``) and its metrics (``summary()``)."""
 
     def __init__(self, cfg: ScenarioConfig, recording: Recording, spring_capacity: np.ndarray,
-                 torque_limit: np.ndarray, impact: dict | None = None):
+                 torque_limit: np.ndarray, impact: dict | None = None, parts: list[dict] | None = None):
         self.config = cfg
         self.recording = recording
         self.spring_capacity = spring_capacity
         self.torque_limit = torque_limit
         self.impact = impact or {}
+        #: Each body part's record (analysis.body_parts), in the summary as ``body_parts``.
+        self.parts = parts or []
         #: How the run was made (simulation.simulate fills it): start time, wall time, and the checks
         #: that ``force`` overrode. Written as run.json by ``save``.
         self.provenance: dict = {}
@@ -104,7 +106,17 @@ class Result:
             out["max_g_before_contact"] = g.max(axis=0).tolist()
         out.update(self.impact)
         out["wall_stiffness_N_per_m"] = cfg.wall.ks
-        out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], cfg.wall.body_region))
+        from .analysis import worst
+
+        # The ISO/TS 15066 verdict: of the one body part, or of the worst of several (named).
+        bad = worst(self.parts)
+        if bad is None or len(self.parts) == 1:
+            region = bad["body_region"] if bad else cfg.wall.body_region
+            out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], region))
+        else:
+            out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
+        out["worst_body_part"] = bad["name"] if bad else None
+        out["body_parts"] = self.parts
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         out.update(settling.metrics(cfg, rec))
         from .robots import robot

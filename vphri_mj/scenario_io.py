@@ -32,6 +32,8 @@ SECTIONS: dict[str, type] = {
     "sensors": C.SensorConfig,
 }
 TOP_LEVEL = ("name", "description", "case", "duration", "timestep", "model")
+#: The array of tables of more body parts ([[body]], each a BodyConfig); dotted keys `body.<name>.<key>`.
+BODY = "body"
 #: Fields that exist only in Python (not in files).
 PYTHON_ONLY = {("joint", "custom")}
 
@@ -76,6 +78,14 @@ def dotted_keys() -> list[str]:
     return keys
 
 
+def body_key(key: str) -> tuple[str, str] | None:
+    """(name, field) of a dotted key `body.<name>.<field>` of a [[body]] table; None for other keys."""
+    parts = key.split(".")
+    if len(parts) == 3 and parts[0] == BODY and parts[2] in _fields(C.BodyConfig) and parts[2] != "name":
+        return parts[1], parts[2]
+    return None
+
+
 def parse_set(items: list[str] | None) -> dict[str, Any]:
     """``KEY=VALUE`` strings (``vphri run --set``) as {dotted key: value}, the value parsed as TOML
     (``0.5``, ``[1, 2, 3]``, ``true``, ``"text"``); a bare word such as ``A`` or ``hand`` is taken as a
@@ -87,9 +97,9 @@ def parse_set(items: list[str] | None) -> dict[str, Any]:
         key = key.strip()
         if not sep or not key:
             raise ConfigError(f"--set {item!r}: expected KEY=VALUE, e.g. --set wall.damping=40")
-        if key not in valid:
+        if key not in valid and body_key(key) is None:
             raise ConfigError(f"--set {key}: unknown key{_closest(key, valid)} (valid keys: `vphri preset NAME` "
-                              "prints them)")
+                              "prints them; a [[body]] table's: body.<name>.<key>)")
         text = text.strip()
         try:
             value = tomllib.loads(f"v = {text}")["v"]
@@ -148,6 +158,9 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     try:
         for key, value in (overrides or {}).items():
+            if body_key(key) is not None:
+                _set_body(doc, key, value)
+                continue
             section, _, name = key.rpartition(".")
             target = doc.setdefault(section, {}) if section else doc
             if not isinstance(target, dict):
@@ -157,6 +170,18 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
         return scenario_from_dict(doc)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+
+
+def _set_body(doc: dict[str, Any], key: str, value: Any) -> None:
+    """--set body.<name>.<field>=VALUE on the file's [[body]] table of that name."""
+    name, field = body_key(key)  # type: ignore[misc]
+    tables = doc.get(BODY, [])
+    found = [t for t in tables if isinstance(t, dict) and t.get("name") == name] if isinstance(tables, list) else []
+    if not found:
+        names = [t.get("name") for t in tables if isinstance(t, dict)] if isinstance(tables, list) else []
+        raise ConfigError(f"--set {key}: the scenario has no [[body]] named {name!r} (its body parts: "
+                          f"{', '.join(map(repr, names)) or 'none'})")
+    found[0][field] = value
 
 
 def _fields(cls) -> dict[str, dataclasses.Field]:
@@ -204,7 +229,7 @@ def _check_type(where: str, value: Any, annotation: Any) -> Any:
 
 def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
     """Build and validate a ScenarioConfig from a nested dict (a parsed TOML document)."""
-    valid_top = set(TOP_LEVEL) | set(SECTIONS)
+    valid_top = set(TOP_LEVEL) | set(SECTIONS) | {BODY}
     for key in doc:
         if key not in valid_top:
             raise ConfigError(f"unknown key {key!r}{_closest(key, valid_top)} (valid: {', '.join(sorted(valid_top))})")
@@ -238,7 +263,26 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
             kwargs[section] = cls(**values)
         except TypeError as exc:  # pragma: no cover - guarded by the key checks above
             raise ConfigError(f"[{section}]: {exc}") from None
+    if BODY in doc:
+        kwargs["bodies"] = _bodies(doc[BODY])
     return C.ScenarioConfig(**kwargs)
+
+
+def _bodies(tables: Any) -> tuple[C.BodyConfig, ...]:
+    """The [[body]] tables, each checked like [wall] (errors name body.<name>.<key>, or body[i])."""
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        raise ConfigError(f"body: expected [[body]] tables (an array of tables), got {tables!r}")
+    fields = _fields(C.BodyConfig)
+    out = []
+    for i, table in enumerate(tables):
+        where = f"body.{table['name']}" if isinstance(table.get("name"), str) and table["name"] else f"body[{i}]"
+        for key in table:
+            if key not in fields:
+                raise ConfigError(f"unknown key '{where}.{key}'{_closest(key, fields)} (valid in [[body]]: "
+                                  f"{', '.join(fields)})")
+        values = {k: _check_type(f"{where}.{k}", v, fields[k].type.replace(" | None", "")) for k, v in table.items()}
+        out.append(C.BodyConfig(**values))
+    return tuple(out)
 
 
 # --- writing -------------------------------------------------------------------------------
@@ -306,6 +350,15 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
                 lines.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
                 continue
             lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
+    comments = _field_comments(C.WallConfig) | _field_comments(C.BodyConfig)
+    for body in cfg.bodies:
+        lines += ["", f"[[{BODY}]]  # {body.name}: {inspect.getdoc(C.BodyConfig).splitlines()[0]}"]
+        for f in dataclasses.fields(C.BodyConfig):
+            value = getattr(body, f.name)
+            if value is None:
+                lines.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
+                continue
+            lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
     return "\n".join(lines) + "\n"
 
 
@@ -317,6 +370,10 @@ def flatten(cfg: C.ScenarioConfig) -> dict[str, Any]:
         for f in dataclasses.fields(obj):
             if (section, f.name) not in PYTHON_ONLY:
                 out[f"{section}.{f.name}"] = getattr(obj, f.name)
+    for body in cfg.bodies:
+        for f in dataclasses.fields(body):
+            if f.name != "name":
+                out[f"{BODY}.{body.name}.{f.name}"] = getattr(body, f.name)
     return out
 
 
@@ -327,7 +384,15 @@ def unflatten(flat: dict[str, Any]) -> dict[str, Any]:
         if value is None:
             continue
         value = list(value) if isinstance(value, tuple) else value
-        if "." in key:
+        named = body_key(key)
+        if named is not None:
+            tables = doc.setdefault(BODY, [])
+            table = next((t for t in tables if t["name"] == named[0]), None)
+            if table is None:
+                table = {"name": named[0]}
+                tables.append(table)
+            table[named[1]] = value
+        elif "." in key:
             section, name = key.split(".", 1)
             doc.setdefault(section, {})[name] = value
         else:

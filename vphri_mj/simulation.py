@@ -19,6 +19,7 @@ import numpy as np
 
 from . import (
     analysis,
+    bodies,
     controller,
     estimators,
     loop,
@@ -30,7 +31,7 @@ from . import (
     stability,
     trajectory,
 )
-from .assets import load_model, model_path
+from .assets import model_path
 from .codes import TRIGGERS
 from .config import ScenarioConfig
 from .dynamics import InverseDynamics
@@ -114,6 +115,7 @@ def run_engine(plant: Plant, comps: Components, signals: recorder.Signals, n_ste
     # The compiled loop does not check bounds: check the shapes it relies on here, once.
     wall_p, wall_s = comps.wall
     if wall_s.bound.size < wall_p.arm_geoms.size or rec.array.shape[0] < n_steps or \
+            signals.parts.shape[0] < wall_p.part_geom.size or wall_s.clear.shape[0] < wall_p.part_geom.size or \
             rec.array.shape[1] != 1 + 4 * plant.n + signals.frame.size or (
             comps.program.active and comps.program.tau.shape[0] < n_steps):
         raise ValueError("run_engine: components, signals and recording do not fit together")
@@ -150,15 +152,15 @@ def wall_force_now(plant: Plant, wall: WallSetup) -> tuple[np.ndarray, float]:
     from .codes import Contact
 
     p, s = wall.params(plant.dt, plant.dof_idx), wall.new_state()
-    sig = recorder.new_signals(plant.n)
+    sig = recorder.new_signals(plant.n, max(len(wall.parts), 1))
     v = plant.views()
     if wall.mode == Contact.EQ13:
         wall_code.eq13(p, s, address(plant.model), address(plant.data), v.qvel, v.geom_xpos, v.geom_xmat,
                        v.qfrc_applied, sig.force, sig.point, sig.normal, sig.jtf, sig.force_norm, sig.penetration,
-                       sig.n_contacts, sig.contact_body)
+                       sig.n_contacts, sig.contact_body, sig.parts)
     elif wall.mode == Contact.NATIVE:
-        wall_code.native(p, v.sensordata, v.qfrc_constraint, sig.force, sig.point, sig.normal, sig.jtf,
-                         sig.force_norm, sig.penetration, sig.n_contacts, sig.contact_body)
+        wall_code.native(p, v.sensordata, v.qfrc_constraint, v.geom_xpos, sig.force, sig.point, sig.normal, sig.jtf,
+                         sig.force_norm, sig.penetration, sig.n_contacts, sig.contact_body, sig.parts)
     return sig.force.copy(), float(sig.force_norm[0])
 
 
@@ -174,16 +176,16 @@ def run_open_loop(plant: Plant, joint: VirtualJoint, tau_table: np.ndarray, defl
 
 
 def scenario_model(cfg: ScenarioConfig) -> tuple[mujoco.MjModel, mujoco.MjData, np.ndarray]:
-    """The scenario's MuJoCo model and data at its start, without building a simulation: the wall
-    placed, sized (and hidden if disabled) as ``cfg.wall`` says, the arm at ``trajectory.q0``, the
-    kinematics computed. Returns (model, data, qpos indices of the joints), for rendering."""
+    """The scenario's MuJoCo model and data at its start, without building a simulation: the body
+    parts added, placed and sized (the [wall] hidden if disabled) as the config says, the arm at
+    ``trajectory.q0``, the kinematics computed. Returns (model, data, qpos indices of the joints), for
+    rendering."""
     from .naming import joint_qpos
-    from .wall import place_wall
 
-    model = load_model(cfg.model)
+    model = bodies.build_model(cfg, model_path(cfg.model))
     model.opt.timestep = cfg.timestep
     data = mujoco.MjData(model)
-    place_wall(model, data, cfg.wall)  # the model's body pose too, so mj_resetData keeps it
+    bodies.place_all(model, data, cfg)  # the model's body pose too, so mj_resetData keeps it
     mujoco.mj_resetData(model, data)
     qpos_idx = joint_qpos(model, cfg.robot.joints)
     data.qpos[qpos_idx] = np.asarray(cfg.trajectory.q0, float)
@@ -210,14 +212,14 @@ class Scenario:
 
     def __init__(self, cfg: ScenarioConfig):
         self.cfg = cfg
-        model = load_model(cfg.model)
+        model = bodies.build_model(cfg, model_path(cfg.model))
         model.opt.timestep = cfg.timestep
         if cfg.robot.torque_limit is not None:  # given: it replaces the actuators' ranges, in the model too
             _set_torque_limits(model, cfg.robot.joints, cfg.robot.torque_limit)
         self.plant = Plant(model, cfg.robot.joints)
         self.armature = case_armature(cfg.robot.armature, cfg.armature_behind_spring, cfg.robot.link_armature)
         model.dof_armature[self.plant.dof_idx] = self.armature
-        self.wall = WallSetup(model, self.plant.data, cfg.wall)
+        self.wall = WallSetup(model, self.plant.data, cfg)
         self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia(), cfg.joint.damping)
         self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature,
                                        source=model_path(cfg.model))
@@ -236,8 +238,9 @@ class Scenario:
             self.initial_deflection = zero
         self.components = build_components(self.plant, self.joint, self.inverse, self.wall, self.initial_deflection,
                                            cfg)
-        self.signals = recorder.new_signals(self.plant.n)
-        self.recording = Recording(recorder.columns(self.plant.n), cfg.n_steps, self.plant.joint_names)
+        names = tuple(p.name for p in self.wall.parts)
+        self.signals = recorder.new_signals(self.plant.n, len(names))
+        self.recording = Recording(recorder.columns(self.plant.n, names), cfg.n_steps, self.plant.joint_names)
 
     def check(self) -> list[dict]:
         """The pre-run checks: the wall placement (placement.py: the robot must not start inside it) and
@@ -258,10 +261,14 @@ class Scenario:
             exc.result = Result(self.cfg, exc.recording, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
                                 torque_limit=self.plant.torque_limit.copy())  # type: ignore[attr-defined]
             raise
-        extra = analysis.impact_estimate(self.plant.model, self.plant.qpos_idx, self.plant.dof_idx, self.cfg.wall, rec)
-        extra.update(analysis.retreat(self.plant.model, self.plant.qpos_idx, rec))
+        from .result import FINAL_WINDOW, IMPACT_WINDOW
+
+        m, qi, di, parts = self.plant.model, self.plant.qpos_idx, self.plant.dof_idx, self.cfg.body_parts
+        extra = analysis.impact_estimate(m, qi, di, parts, rec)
+        extra.update(analysis.retreat(m, qi, rec))
         return Result(self.cfg, rec, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
-                      torque_limit=self.plant.torque_limit.copy(), impact=extra)
+                      torque_limit=self.plant.torque_limit.copy(), impact=extra,
+                      parts=analysis.body_parts(m, qi, di, parts, rec, FINAL_WINDOW, IMPACT_WINDOW))
 
 
 def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None, check: bool = True,

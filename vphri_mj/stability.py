@@ -81,7 +81,7 @@ def modes(scenario) -> list[dict]:
         for j in range(plant.n):
             add(f"PD on {names[j]} (Kp = {kp[j]:.4g}, Kd = {kd[j]:.4g}, inertia {inertia[j]:.4g} kg m^2)",
                 math.sqrt(kp[j] / inertia[j]), kd[j] / inertia[j])
-    if cfg.wall.enabled and scenario.wall.arm_geoms.size:
+    if scenario.wall.parts and scenario.wall.arm_geoms.size:
         m_min, where = math.inf, ""
         jacp = np.zeros((3, m.nv))
         for g in scenario.wall.arm_geoms:
@@ -90,10 +90,17 @@ def modes(scenario) -> list[dict]:
             lam = float(np.max(np.linalg.eigvalsh(a)))
             if lam > 0 and 1 / lam < m_min:
                 m_min, where = 1 / lam, mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
-        ks, damping = cfg.wall.ks, cfg.wall.damping
-        if math.isfinite(m_min):
-            add(f"wall (Ks = {ks:.4g} N/m, D = {damping:.4g} N s/m) against the lightest contact ({where}, "
-                f"{m_min:.3g} kg)", math.sqrt(ks / m_min), damping / m_min)
+        for part in scenario.wall.parts:
+            p = part.cfg
+            ks, damping = p.ks, p.damping
+            if not math.isfinite(m_min):
+                continue
+            # A transient part moves too: the tissue's mode is that of the reduced mass (1/m_R + 1/m_H)^-1.
+            mu = 1 / (1 / m_min + 1 / p.m_h) if p.transient else m_min
+            name = "wall" if part.name == "wall" else f"body part {part.name!r}"
+            mass = f"{m_min:.3g} kg" + (f", with its own m_H = {p.m_h:.3g} kg: mu = {mu:.3g} kg" if p.transient else "")
+            add(f"{name} (Ks = {ks:.4g} N/m, D = {damping:.4g} N s/m) against the lightest contact ({where}, "
+                f"{mass})", math.sqrt(ks / mu), damping / mu)
     return out
 
 

@@ -27,7 +27,8 @@ import numpy as np
 
 from . import kernels as K
 from .codes import CONTACT_MODELS, Contact
-from .config import WallConfig
+from .bodies import part_dofs, place, place_all
+from .config import WALL_NAME, WallConfig
 from .errors import ConfigError
 from .jit import jit
 from .mjc import mj_geomDistance, mj_jac
@@ -35,12 +36,6 @@ from .naming import object_id
 
 #: How far (m) the wall's distance query looks; only penetrations produce force.
 DISTMAX = 0.05
-
-
-def _euler_to_quat(euler) -> np.ndarray:
-    quat = np.zeros(4)
-    mujoco.mju_euler2Quat(quat, np.asarray(euler, float), "xyz")
-    return quat
 
 
 def moves(model: mujoco.MjModel, body: int) -> bool:
@@ -52,33 +47,17 @@ def moves(model: mujoco.MjModel, body: int) -> bool:
     return False
 
 
-def arm_collision_geoms(model: mujoco.MjModel, wall_geom: int) -> list[int]:
-    """Geoms that can touch the wall: collision geoms (contype != 0) on moving bodies."""
-    wall_body = model.geom_bodyid[wall_geom]
+def arm_collision_geoms(model: mujoco.MjModel, wall_geom: int, parts: tuple[int, ...] = ()) -> list[int]:
+    """Geoms that can touch the body parts: collision geoms (contype != 0) on moving bodies, other than
+    the body parts' own (`wall_geom` and `parts`: their geom ids)."""
+    skip = {int(model.geom_bodyid[g]) for g in (wall_geom, *parts) if g >= 0}
     return [g for g in range(model.ngeom)
-            if model.geom_contype[g] and model.geom_bodyid[g] != wall_body and moves(model, model.geom_bodyid[g])]
+            if model.geom_contype[g] and model.geom_bodyid[g] not in skip and moves(model, model.geom_bodyid[g])]
 
 
 def place_wall(model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig) -> int:
-    """Move and size the wall (a mocap body) as the config says; return the wall geom id."""
-    body = object_id(model, "body", "wall")
-    geom = object_id(model, "geom", "wall")
-    mocap = model.body_mocapid[body]
-    if mocap < 0:
-        raise ConfigError("model: the body 'wall' must be a mocap body (static, movable from Python)")
-    # The model's body pose too, so that mj_resetData (which resets mocap poses) keeps it.
-    model.body_pos[body] = cfg.pos
-    model.body_quat[body] = _euler_to_quat(cfg.euler)
-    data.mocap_pos[mocap] = cfg.pos
-    data.mocap_quat[mocap] = model.body_quat[body]
-    model.geom_size[geom] = cfg.size
-    model.geom_rbound[geom] = float(np.linalg.norm(cfg.size))
-    native = cfg.enabled and cfg.contact_model == "native"
-    model.geom_conaffinity[geom] = 1 if native else 0
-    model.geom_contype[geom] = 0
-    if not cfg.enabled:
-        model.geom_rgba[geom, 3] = 0.0
-    return geom
+    """Move and size the [wall] (a mocap body) as the config says; return the wall geom id."""
+    return place(model, data, WALL_NAME, cfg)
 
 
 def native_sensor(model: mujoco.MjModel) -> int:
@@ -94,18 +73,39 @@ def native_sensor(model: mujoco.MjModel) -> int:
                       'reduce="netforce" num="1"/>), as models/ur3/scene.xml has')
 
 
-class WallSetup:
-    """What the loop's wall code needs, computed once: the wall pose, the arm geoms and their
-    bounding capsules, and a bound on how far any arm point is from any joint anchor."""
+class Part(NamedTuple):
+    """One body part as the loop sees it."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: WallConfig):
-        self.cfg = cfg
-        self.geom = place_wall(model, data, cfg)
+    name: str
+    cfg: WallConfig
+    geom: int  # its box geom
+    body: int  # its model body
+    dofs: np.ndarray  # its slide joints' dofs (transient; empty when clamped)
+
+
+class WallSetup:
+    """What the loop's body-part code needs, computed once: the parts (pose, size, dofs), the arm geoms
+    and their bounding capsules, and a bound on how far any arm point is from any joint anchor.
+
+    `parts`: a ScenarioConfig (its body parts, placed in the model here), or one WallConfig (the
+    [wall] alone)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, parts):
+        from .config import ScenarioConfig
+
+        if isinstance(parts, ScenarioConfig):
+            geoms = place_all(model, data, parts)
+            chosen = parts.body_parts
+            self.cfg = parts.wall
+        else:  # one [wall]
+            geoms = {WALL_NAME: place_wall(model, data, parts)}
+            chosen = ((WALL_NAME, parts),) if parts.enabled else ()
+            self.cfg = parts
+        self.parts = [Part(name, part, geoms[name], int(model.geom_bodyid[geoms[name]]), part_dofs(model, name))
+                      for name, part in chosen]
+        self.geom = geoms.get(WALL_NAME, self.parts[0].geom if self.parts else -1)
         mujoco.mj_kinematics(model, data)
-        self.center = data.geom_xpos[self.geom].copy()
-        self.rot = data.geom_xmat[self.geom].copy()
-        self.half = np.asarray(cfg.size, float)
-        self.arm_geoms = np.array(arm_collision_geoms(model, self.geom), dtype=np.int64)
+        self.arm_geoms = np.array(arm_collision_geoms(model, -1, tuple(geoms.values())), dtype=np.int64)
         self.geom_body = model.geom_bodyid[self.arm_geoms].astype(np.int64)
         half_len, radius = [], []
         for g in self.arm_geoms:
@@ -123,7 +123,9 @@ class WallSetup:
         self.radius = np.array(radius, float)
         # No arm point or joint anchor is further than `extent` from the world origin in any
         # configuration (the chain's offsets added up), so no two are further apart than twice that:
-        # the bound the loop's skip rule needs.
+        # the bound the loop's skip rule needs. The body parts' own joints are not the arm's.
+        part_bodies = {p.body for p in self.parts}
+
         def chain(body: int) -> float:
             total = 0.0
             while body > 0:
@@ -133,34 +135,53 @@ class WallSetup:
 
         pts = [chain(model.geom_bodyid[g]) + float(np.linalg.norm(model.geom_pos[g])) + model.geom_rbound[g]
                for g in self.arm_geoms]
-        anchors = [chain(model.jnt_bodyid[j]) + float(np.linalg.norm(model.jnt_pos[j])) for j in range(model.njnt)]
+        anchors = [chain(model.jnt_bodyid[j]) + float(np.linalg.norm(model.jnt_pos[j])) for j in range(model.njnt)
+                   if int(model.jnt_bodyid[j]) not in part_bodies]
         self.reach = 2.0 * float(max(pts + anchors + [0.0]))
-        self.mode = Contact.NONE if not cfg.enabled else CONTACT_MODELS[cfg.contact_model]
+        if not self.parts:
+            self.mode = Contact.NONE
+        else:
+            self.mode = CONTACT_MODELS[self.parts[0].cfg.contact_model]  # native: the [wall] alone (config.py)
         self.sensor_adr = native_sensor(model) if self.mode == Contact.NATIVE else -1
         self.nv = model.nv
 
     def params(self, dt: float, dof_idx: np.ndarray) -> Params:
         """The per-step code's parameters."""
-        return Params(mode=int(self.mode), ks=float(self.cfg.ks), damping=float(self.cfg.damping), wall_geom=self.geom,
-                      center=self.center, rot=self.rot, half=self.half, arm_geoms=self.arm_geoms,
-                      geom_body=self.geom_body, half_len=self.half_len, radius=self.radius, reach=self.reach,
-                      dt=float(dt), dof_idx=np.asarray(dof_idx, np.int64), sensor_adr=int(self.sensor_adr))
+        nb = len(self.parts)
+        dofs = np.full((max(nb, 1), 3), -1, np.int64)
+        for b, p in enumerate(self.parts):
+            dofs[b, :p.dofs.size] = p.dofs
+        return Params(mode=int(self.mode), ks=np.array([p.cfg.ks for p in self.parts], float),
+                      damping=np.array([p.cfg.damping for p in self.parts], float),
+                      part_geom=np.array([p.geom for p in self.parts], np.int64),
+                      part_body=np.array([p.body for p in self.parts], np.int64),
+                      part_dofs=dofs, transient=np.array([int(p.dofs.size > 0) for p in self.parts], np.int64),
+                      half=np.array([p.cfg.size for p in self.parts], float).reshape(nb, 3),
+                      arm_geoms=self.arm_geoms, geom_body=self.geom_body, half_len=self.half_len, radius=self.radius,
+                      reach=self.reach, dt=float(dt), dof_idx=np.asarray(dof_idx, np.int64),
+                      sensor_adr=int(self.sensor_adr))
 
     def new_state(self) -> State:
         n = max(self.arm_geoms.size, 1)
-        return State(fromto=np.zeros(6), best=np.zeros(6), grad=np.zeros(3), bound=np.zeros(n), clear=np.zeros(n),
-                     jacp=np.zeros((3, self.nv)), qfrc=np.zeros(self.nv))
+        return new_state(len(self.parts), n, self.nv)
+
+
+def new_state(nb: int, n_geoms: int, nv: int) -> State:
+    return State(fromto=np.zeros(6), best=np.zeros(6), grad=np.zeros(3), bound=np.zeros(max(n_geoms, 1)),
+                 clear=np.zeros((max(nb, 1), max(n_geoms, 1))), jacp=np.zeros((3, nv)), jach=np.zeros((3, nv)),
+                 qfrc=np.zeros(nv), center=np.zeros(3), rot=np.zeros(9), arm=np.zeros(3), pnormal=np.zeros(3),
+                 ppoint=np.zeros(3))
 
 
 def no_wall(nv: int, dof_idx: np.ndarray, dt: float) -> tuple[Params, State]:
     """The wall component of a scene without one (open-loop runs on small test models)."""
     z = np.zeros(0)
-    return (Params(mode=int(Contact.NONE), ks=0.0, damping=0.0, wall_geom=-1, center=np.zeros(3),
-                   rot=np.eye(3).ravel(), half=np.ones(3), arm_geoms=np.zeros(0, np.int64),
+    return (Params(mode=int(Contact.NONE), ks=z, damping=z, part_geom=np.zeros(0, np.int64),
+                   part_body=np.zeros(0, np.int64), part_dofs=np.full((1, 3), -1, np.int64),
+                   transient=np.zeros(0, np.int64), half=np.zeros((0, 3)), arm_geoms=np.zeros(0, np.int64),
                    geom_body=np.zeros(0, np.int64), half_len=z, radius=z, reach=0.0, dt=float(dt),
                    dof_idx=np.asarray(dof_idx, np.int64), sensor_adr=-1),
-            State(fromto=np.zeros(6), best=np.zeros(6), grad=np.zeros(3), bound=np.zeros(1), clear=np.zeros(1),
-                  jacp=np.zeros((3, nv)), qfrc=np.zeros(nv)))
+            new_state(0, 1, nv))
 
 
 def effective_mass(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray, normal: np.ndarray,
@@ -178,12 +199,13 @@ def effective_mass(model: mujoco.MjModel, data: mujoco.MjData, point: np.ndarray
 
 class Params(NamedTuple):
     mode: int  # codes.Contact
-    ks: float  # Eq. 13 Ks [N/m]
-    damping: float  # Eq. 13 D [N s/m]
-    wall_geom: int
-    center: np.ndarray  # the box: centre [m], row-major rotation, half extents [m]
-    rot: np.ndarray
-    half: np.ndarray
+    ks: np.ndarray  # per body part: Eq. 13 Ks [N/m]
+    damping: np.ndarray  # per body part: Eq. 13 D [N s/m]
+    part_geom: np.ndarray  # per body part: its box geom (its pose read from MuJoCo each step)
+    part_body: np.ndarray  # per body part: its model body
+    part_dofs: np.ndarray  # (nb, 3) per body part: its slide dofs (-1: none, clamped)
+    transient: np.ndarray  # per body part: 1 if it moves (transient), 0 if clamped
+    half: np.ndarray  # (nb, 3) per body part: the box's half extents [m]
     arm_geoms: np.ndarray  # the arm's collision geoms
     geom_body: np.ndarray  # their bodies
     half_len: np.ndarray  # their bounding capsules [m]
@@ -199,15 +221,24 @@ class State(NamedTuple):
     best: np.ndarray  # fromto of the deepest geom (6)
     grad: np.ndarray  # scratch (3)
     bound: np.ndarray  # broad-phase penetration bound per arm geom [m]
-    clear: np.ndarray  # distance each arm geom is known to keep from the wall [m] (carried across steps)
-    jacp: np.ndarray  # (3, nv) the contact point's Jacobian (mj_jac)
-    qfrc: np.ndarray  # (nv,) J^T F
+    clear: np.ndarray  # (nb, arm geoms) distance each arm geom is known to keep from each part [m] (carried)
+    jacp: np.ndarray  # (3, nv) the contact point's Jacobian on the arm (mj_jac)
+    jach: np.ndarray  # (3, nv) the same point's Jacobian on a transient part
+    qfrc: np.ndarray  # (nv,) J^T F, summed over the parts
+    center: np.ndarray  # scratch: a part's centre (3), rotation (9)
+    rot: np.ndarray
+    arm: np.ndarray  # scratch: the arm's deepest point (3), the part's normal (3), the contact point (3)
+    pnormal: np.ndarray
+    ppoint: np.ndarray
 
 
 @jit(inline=True)
 def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, normal, jtf, force_norm,
-         penetration, n_contacts, contact_body):
-    """Eq. 13 at the deepest point of all arm geoms in the wall; J^T F into qfrc_applied (Eq. 12)."""
+         penetration, n_contacts, contact_body, parts):
+    """Eq. 13 at each body part's deepest arm point; J^T F into qfrc_applied (Eq. 12), and -J_H^T F on a
+    transient part. `parts` (nb, recorder.PART_WIDTH): each part's recorder.PART_COLUMNS (force 0:3, |force| 3,
+    depth 4, centre 5:8, point 8:11, normal 11:14, arm body 14); the others
+    are the sum of the forces and the deepest contact."""
     for r in range(3):
         force[r] = 0.0
         point[r] = np.nan
@@ -217,72 +248,119 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
         jtf[i] = 0.0
     for i in range(qfrc_applied.shape[0]):
         qfrc_applied[i] = 0.0
+    for j in range(s.qfrc.shape[0]):
+        s.qfrc[j] = 0.0
     # Broad phase: an upper bound on each geom's penetration (penetration_bound); then MuJoCo's
     # narrow phase for the candidates, most promising first, until no other can be deeper.
-    # A geom known to be at least `clear` metres from the wall is skipped until the arm could have
+    # A geom known to be at least `clear` metres from a part is skipped until the arm could have
     # moved that far: no point moves more than reach * dt * sum |qd| in a step (exact for the
-    # semi-implicit integrators, whose q_{k+1} = q_k + dt qd_{k+1}).
+    # semi-implicit integrators, whose q_{k+1} = q_k + dt qd_{k+1}); a transient part adds its own
+    # dt * sum |v| (its slide joints are along the world axes).
     budget = 0.0
     for j in range(qvel.shape[0]):
         budget += abs(qvel[j])
     budget *= p.reach * p.dt
     bound = s.bound[:p.arm_geoms.shape[0]]
-    for i in range(p.arm_geoms.shape[0]):
-        s.clear[i] -= budget
-        if s.clear[i] > 0.0:
-            bound[i] = -s.clear[i]
+    touched, total = 0, 0.0
+    for b in range(p.part_geom.shape[0]):
+        pg = p.part_geom[b]
+        for r in range(3):
+            s.center[r] = geom_xpos[pg, r]
+            parts[b, 5 + r] = geom_xpos[pg, r]
+            parts[b, r] = 0.0
+        for r in range(9):
+            s.rot[r] = geom_xmat[pg, r]
+        parts[b, 3], parts[b, 4], parts[b, 14] = 0.0, 0.0, -1.0
+        for r in range(3):
+            parts[b, 8 + r] = np.nan
+            parts[b, 11 + r] = 0.0
+        own = 0.0
+        if p.transient[b]:
+            for r in range(3):
+                if p.part_dofs[b, r] >= 0:
+                    own += abs(qvel[p.part_dofs[b, r]])
+            own *= p.dt
+        half = p.half[b]
+        clear = s.clear[b]
+        for i in range(p.arm_geoms.shape[0]):
+            clear[i] -= budget + own
+            if clear[i] > 0.0:
+                bound[i] = -clear[i]
+                continue
+            g = p.arm_geoms[i]
+            xm = geom_xmat[g]
+            bound[i] = penetration_bound(geom_xpos[g], (xm[2], xm[5], xm[8]), p.half_len[i], p.radius[i], s.center,
+                                         s.rot, half)
+            clear[i] = -bound[i] if bound[i] < 0.0 else 0.0
+        deepest, best_geom = 0.0, -1
+        while bound.shape[0] > 0:
+            i = np.argmax(bound)
+            if bound[i] <= deepest:
+                break
+            bound[i] = -1.0
+            dist = mj_geomDistance(mp, dp, p.arm_geoms[i], pg, DISTMAX, s.fromto.ctypes.data)
+            if -dist > deepest:
+                deepest, best_geom = -dist, i
+                K.copy(s.fromto, s.best)
+        if best_geom < 0:
             continue
-        g = p.arm_geoms[i]
-        xm = geom_xmat[g]
-        bound[i] = penetration_bound(geom_xpos[g], (xm[2], xm[5], xm[8]), p.half_len[i], p.radius[i], p.center,
-                                     p.rot, p.half)
-        s.clear[i] = -bound[i] if bound[i] < 0.0 else 0.0
-    deepest, best_geom = 0.0, -1
-    while bound.shape[0] > 0:
-        i = np.argmax(bound)
-        if bound[i] <= deepest:
-            break
-        bound[i] = -1.0
-        dist = mj_geomDistance(mp, dp, p.arm_geoms[i], p.wall_geom, DISTMAX, s.fromto.ctypes.data)
-        if -dist > deepest:
-            deepest, best_geom = -dist, i
-            K.copy(s.fromto, s.best)
-    if best_geom < 0:
+        # The point on the part's surface has zero box distance; the other is the arm's deepest point.
+        sa = abs(box_sdf(s.best[0:3], s.center, s.rot, half, s.grad))
+        sb = abs(box_sdf(s.best[3:6], s.center, s.rot, half, s.grad))
+        for r in range(3):
+            s.arm[r] = s.best[3 + r] if sa < sb else s.best[r]
+        box_sdf(s.arm, s.center, s.rot, half, s.pnormal)
+        for r in range(3):
+            s.ppoint[r] = s.arm[r] + 0.5 * deepest * s.pnormal[r]  # midway between the deepest point and the surface
+        body = p.geom_body[best_geom]
+        mj_jac(mp, dp, s.jacp.ctypes.data, 0, s.ppoint.ctypes.data, body)
+        if p.transient[b]:  # the part's own velocity at the point, and the reaction on it
+            mj_jac(mp, dp, s.jach.ctypes.data, 0, s.ppoint.ctypes.data, p.part_body[b])
+            for r in range(3):
+                for j in range(qvel.shape[0]):
+                    s.jacp[r, j] -= s.jach[r, j]
+        v0, v1, v2 = 0.0, 0.0, 0.0
+        for j in range(qvel.shape[0]):
+            v0 += s.jacp[0, j] * qvel[j]
+            v1 += s.jacp[1, j] * qvel[j]
+            v2 += s.jacp[2, j] * qvel[j]
+        v_pen = -(s.pnormal[0] * v0 + s.pnormal[1] * v1 + s.pnormal[2] * v2)
+        f = max(p.ks[b] * deepest + p.damping[b] * v_pen, 0.0)
+        # J^T F (Eq. 12) on the arm; with a transient part jacp holds J_arm - J_H: -J_H^T F on the part.
+        for r in range(3):
+            parts[b, r] = f * s.pnormal[r]
+            force[r] += parts[b, r]
+        f0, f1, f2 = parts[b, 0], parts[b, 1], parts[b, 2]
+        for j in range(s.qfrc.shape[0]):
+            s.qfrc[j] += s.jacp[0, j] * f0 + s.jacp[1, j] * f1 + s.jacp[2, j] * f2
+        parts[b, 3], parts[b, 4], parts[b, 14] = f, deepest, body
+        for r in range(3):
+            parts[b, 8 + r] = s.ppoint[r]
+            parts[b, 11 + r] = s.pnormal[r]
+        touched += 1
+        total = f
+        if deepest > penetration[0]:
+            penetration[0] = deepest
+            contact_body[0] = body
+            for r in range(3):
+                point[r] = s.ppoint[r]
+                normal[r] = s.pnormal[r]
+    if touched == 0:
         return
-    # The point on the wall's surface has zero box distance; the other is the arm's deepest point.
-    sa = abs(box_sdf(s.best[0:3], p.center, p.rot, p.half, s.grad))
-    sb = abs(box_sdf(s.best[3:6], p.center, p.rot, p.half, s.grad))
-    arm = s.best[3:6] if sa < sb else s.best[0:3]
-    box_sdf(arm, p.center, p.rot, p.half, normal)
-    for r in range(3):
-        point[r] = arm[r] + 0.5 * deepest * normal[r]  # midway between the deepest point and the surface
-    body = p.geom_body[best_geom]
-    mj_jac(mp, dp, s.jacp.ctypes.data, 0, point.ctypes.data, body)
-    v0, v1, v2 = 0.0, 0.0, 0.0
-    for j in range(qvel.shape[0]):
-        v0 += s.jacp[0, j] * qvel[j]
-        v1 += s.jacp[1, j] * qvel[j]
-        v2 += s.jacp[2, j] * qvel[j]
-    v_pen = -(normal[0] * v0 + normal[1] * v1 + normal[2] * v2)
-    f = max(p.ks * deepest + p.damping * v_pen, 0.0)
-    for r in range(3):
-        force[r] = f * normal[r]
-    for j in range(s.qfrc.shape[0]):  # J^T F (Eq. 12)
-        s.qfrc[j] = s.jacp[0, j] * force[0] + s.jacp[1, j] * force[1] + s.jacp[2, j] * force[2]
     K.copy(s.qfrc, qfrc_applied)
     for i in range(p.dof_idx.shape[0]):
         jtf[i] = s.qfrc[p.dof_idx[i]]
-    force_norm[0] = f
-    penetration[0] = deepest
-    n_contacts[0] = 1.0  # the deepest geom (others may touch too; only the deepest is narrow-phased for sure)
-    contact_body[0] = body
+    # One part: |F| is its f (as the single wall always had); several: the norm of the summed force.
+    force_norm[0] = total if touched == 1 else np.sqrt(force[0] ** 2 + force[1] ** 2 + force[2] ** 2)
+    n_contacts[0] = touched  # the parts touched (each at its deepest arm geom)
 
 
 @jit(inline=True)
-def native(p, sensordata, qfrc_constraint, force, point, normal, jtf, force_norm, penetration, n_contacts,
-           contact_body):
+def native(p, sensordata, qfrc_constraint, geom_xpos, force, point, normal, jtf, force_norm, penetration,
+           n_contacts, contact_body, parts):
     """After mj_step2: MuJoCo's soft-contact force on the arm from the scene's contact sensor
-    (found, net force on the wall, torque, dist, centroid, normal); J^T F is qfrc_constraint."""
+    (found, net force on the wall, torque, dist, centroid, normal); J^T F is qfrc_constraint. The
+    [wall] is the only body part (config.py)."""
     a = p.sensor_adr
     found = sensordata[a]
     n_contacts[0] = found
@@ -295,6 +373,12 @@ def native(p, sensordata, qfrc_constraint, force, point, normal, jtf, force_norm
     penetration[0] = max(-sensordata[a + 7], 0.0) if found > 0 else 0.0
     for i in range(p.dof_idx.shape[0]):
         jtf[i] = qfrc_constraint[p.dof_idx[i]] if found > 0 else 0.0
+    for r in range(3):
+        parts[0, r] = force[r]
+        parts[0, 5 + r] = geom_xpos[p.part_geom[0], r]
+        parts[0, 8 + r] = point[r]
+        parts[0, 11 + r] = normal[r]
+    parts[0, 3], parts[0, 4], parts[0, 14] = force_norm[0], penetration[0], -1.0
 
 
 @jit
