@@ -105,7 +105,7 @@ def flange_path(cfg, n: int = PATH_SAMPLES) -> np.ndarray:
         from . import task as task_module  # the Cartesian tasks (issue 14), where present
     except ImportError:
         task_module = None
-    if task_module is not None and hasattr(task_module, "flange_path") and getattr(cfg, "task", None) is not None:
+    if task_module is not None and hasattr(task_module, "flange_path"):
         _, pos = task_module.flange_path(cfg, n)
         return np.asarray(pos, float)
     from .settling import flange_positions
@@ -177,13 +177,13 @@ def place(path: Path3, size, along: float, across: float, up: float) -> tuple[li
     return [round(float(x), 6) for x in centre], [0.0, 0.0, round(yaw, 6)]  # to the um and urad
 
 
-def path_key(flat: dict[str, Any]) -> str:
-    """What a path depends on: the robot, its task and its start (not the timing keys)."""
-    import json
-
-    items = {k: v for k, v in flat.items() if k.split(".")[0] in ("robot", "trajectory", "task", "model")
-             and k not in TIMING_KEYS}
-    return json.dumps(items, sort_keys=True, default=list)
+def shaping(params: dict[str, Any]) -> dict[str, Any]:
+    """The run parameters that can move the flange path (the robot, its task and its start: every key of
+    robot, trajectory and task but their timing, TIMING_KEYS) or size the body part (wall.size): runs
+    that agree on them share one path."""
+    return {k: v for k, v in params.items()
+            if (k.split(".")[0] in ("robot", "trajectory", "task", "model") and k not in TIMING_KEYS)
+            or k == "wall.size"}
 
 
 # --- the highest safe speed scaling --------------------------------------------------------------------
@@ -238,6 +238,13 @@ def grid_axis(sweep):
     return next((ax for ax in sweep.axes if getattr(ax, "grid", None)), None)
 
 
+def own_scale(cfg, key: str | None) -> float:
+    """The speed scaling a base scenario itself runs at: its task.speed_scale, or 1 (its own T_f)."""
+    if key == "task.speed_scale":
+        return float(cfg.task.speed_scale)
+    return 1.0
+
+
 def speed_scale(row: dict, key: str | None, reference_t_final: dict[str, float]) -> float:
     """A run's speed scaling: task.speed_scale itself, or the base's T_f over the run's T_f."""
     if key is None:
@@ -259,16 +266,17 @@ CSV_COLUMNS = ("base", "robot", "along_fraction", "across_m", "up_m", "x_m", "y_
 def table(sweep, rows: list[dict]) -> list[dict]:
     """One entry per base x position x body region x case (CSV_COLUMNS), in the table's run order.
 
-    The verdict (peak, final, their limits and ``peak_over_transient_limit``) is the run at the task's
-    own speed (speed scaling 1) where it was tried, else at the fastest tried (``verdict_speed_scale``
-    says which); ``max_peak_over_transient_limit`` is the worst over every speed tried. A position whose
-    runs all failed (e.g. the arm starts inside the body part) has status "failed" and the first run's
-    error as its note."""
+    The verdict (peak, final, their limits and ``peak_over_transient_limit``) is the run at the base's
+    own speed (its task.speed_scale; speed scaling 1 on a T_f axis) where it was tried, else at the
+    fastest tried (``verdict_speed_scale`` says which); ``max_peak_over_transient_limit`` is the worst
+    over every speed tried. A position whose runs all failed (e.g. the arm starts inside the body part)
+    has status "failed" and the first run's error as its note."""
     from .sweep import base_configs, base_label, robot_facts
 
     key = speed_key(sweep)
     cfgs = base_configs(sweep)
     ref = {label: cfg.trajectory.t_final for label, cfg in cfgs.items()}
+    own = {label: own_scale(cfg, key) for label, cfg in cfgs.items()}
     single = base_label(sweep.base_spec or sweep.base) if not sweep.multi_base else ""
     robots = {label: robot_facts(cfg)["robot"] for label, cfg in cfgs.items()}
     groups: dict[tuple, list[dict]] = {}
@@ -291,7 +299,7 @@ def table(sweep, rows: list[dict]) -> list[dict]:
                          non_monotone=None)
             out.append(entry)
             continue
-        at = next(((s, r) for s, r in ok if abs(s - 1.0) < 1e-9), max(ok, key=lambda sr: sr[0]))
+        at = next(((s, r) for s, r in ok if abs(s - own[base]) < 1e-9), max(ok, key=lambda sr: sr[0]))
         verdict = at[1]
         points = []
         for s, r in zip(scales, runs, strict=True):

@@ -470,9 +470,9 @@ def validate(sweep: SweepConfig) -> list[tuple[str, dict[str, Any], ScenarioConf
             if placer is None:
                 out.append((rid, params, _with(cfgs[label], rest)))
             else:
-                params, cfg = placer.place(label, params, _with(cfgs[label], placer.others(rest)))
+                params = placer.place(label, params)
                 plan[k] = (rid, params)
-                out.append((rid, params, cfg))
+                out.append((rid, params, _with(cfgs[label], placer.others(_split(params)[1]))))
         except ConfigError as exc:
             failed.append((rid, params, exc))
     if failed:
@@ -505,33 +505,36 @@ class _Placer:
         from . import risk_map
 
         self.rm = risk_map
+        self.cfgs = cfgs
         self.n = next(n for n, ax in enumerate(sweep.axes, 1) if ax.grid)
         self.where = where
-        self.paths: dict[tuple[str, str], Any] = {}
+        self.paths: dict[tuple[str, str], tuple[Any, tuple[float, ...]]] = {}
 
     def others(self, rest: dict[str, Any]) -> dict[str, Any]:
         """The run's scenario keys without the grid's coordinates."""
         return {k: v for k, v in rest.items() if k not in self.rm.COLUMNS}
 
-    def place(self, label: str, params: dict[str, Any], cfg: ScenarioConfig) -> tuple[dict, ScenarioConfig]:
-        """(the run's parameters with wall.pos and wall.euler after its grid coordinates, its scenario)."""
+    def place(self, label: str, params: dict[str, Any]) -> dict[str, Any]:
+        """The run's parameters with wall.pos and wall.euler after its grid coordinates."""
         rm = self.rm
-        key = (label, rm.path_key(flatten(cfg)))
+        shaping = rm.shaping(self.others(_split(params)[1]))  # what moves the path or sizes the body part
+        key = (label, json.dumps(shaping, sort_keys=True, default=list))
         if key not in self.paths:
+            cfg = _with(self.cfgs[label], shaping)
             try:
-                self.paths[key] = rm.Path3(rm.flange_path(cfg))
+                self.paths[key] = (rm.Path3(rm.flange_path(cfg)), cfg.wall.size)
             except ConfigError as exc:
                 on = f"base {label!r}: " if label else ""
                 raise ConfigError(f"{self.where}axis {self.n} ({GRID_KEY} grid): {on}{exc}. Nothing was run") \
                     from None
-        pos, euler = rm.place(self.paths[key], cfg.wall.size, *(params[c] for c in rm.COLUMNS))
+        path, size = self.paths[key]
+        pos, euler = rm.place(path, size, *(params[c] for c in rm.COLUMNS))
         out: dict[str, Any] = {}
         for k, v in params.items():
             out[k] = v
             if k == rm.COLUMNS[-1]:
                 out.update({"wall.pos": pos, "wall.euler": euler})
-        wall = dataclasses.replace(cfg.wall, pos=tuple(pos), euler=tuple(euler))
-        return out, dataclasses.replace(cfg, wall=wall)
+        return out
 
 
 def robot_facts(cfg: ScenarioConfig) -> dict[str, Any]:
