@@ -189,7 +189,7 @@ HAND = {"iso_transient_limit_N": "280.0", "iso_quasi_static_limit_N": "140.0"}
 def _row(rid, along, case, t_final, peak, final, status="ok", error=""):
     ok = status == "ok"
     return {"run_id": rid, "wall.pos.along": str(along), "wall.pos.across": "0.0", "wall.pos.up": "0.0",
-            "wall.pos": "[0.1, -0.3, 0.25]", "wall.euler": "[0.0, 0.0, -1.0]", "wall.body_region": "hand",
+            "wall.pos": f"[{0.2 * along}, -0.3, 0.25]", "wall.euler": "[0.0, 0.0, -1.0]", "wall.body_region": "hand",
             "case": case, "trajectory.t_final": str(t_final), "duration": str(t_final), "status": status,
             "error": error, "body_region": "hand" if ok else "",
             **({**HAND, "peak_contact_force_N": str(peak), "final_contact_force_N": str(final),
@@ -228,7 +228,7 @@ def test_the_table_on_hand_made_rows():
     assert b["highest_safe_speed_scale"] == 0.5 and b["non_monotone"] is True and "non-monotone" in b["note"]
     assert b["peak_within_transient_limit"] is False
     assert fa["status"] == "failed" and fa["highest_safe_speed_scale"] is None and "inside" in fa["note"]
-    assert (a["base"], a["robot"], a["x_m"], a["yaw_rad"]) == ("paper-B", "ur3", 0.1, -1.0)
+    assert (a["base"], a["robot"], a["x_m"], a["yaw_rad"]) == ("paper-B", "ur3", 0.1, -1.0)  # x = 0.2 along
     text = risk_map.csv_text(entries)
     head, *lines = list(csv.reader(text.splitlines()))
     assert tuple(head) == risk_map.CSV_COLUMNS and len(lines) == 4
@@ -237,22 +237,27 @@ def test_the_table_on_hand_made_rows():
 
 
 def test_the_figure_hides_nothing_and_colours_by_the_highest_safe_speed(captured, tmp_path):
-    sweep = sweep_from_dict(TABLE_DOC)
-    rows = [_row(f"{i:05d}", along, case, t, peak, 10)
-            for i, (along, case, t, peak) in enumerate(
-                (al, c, t, p) for al in (0.5, 0.9) for c in "AB"
-                for t, p in ((4.0, 100), (2.0, 200 if c == "A" else 300), (1.3333333333, 260), (1.0, 300)))]
-    rows[8:12] = [_row(f"{8 + i:05d}", 0.9, "A", t, None, None, status="failed", error="inside")
-                  for i, t in enumerate((4.0, 2.0, 1.3333333333, 1.0))]
+    doc = {**TABLE_DOC, "axis": [*TABLE_DOC["axis"][:1], {"key": "wall.body_region", "values": ["hand", "lower_arm"]},
+                                 {"key": "case", "values": ["A", "B", "B-physical"]}, TABLE_DOC["axis"][2]]}
+    sweep = sweep_from_dict(doc)
+    rows = []
+    for along in (0.5, 0.9):
+        for region in ("hand", "lower_arm"):
+            for case in ("A", "B", "B-physical"):
+                for t, peak in ((4.0, 100), (2.0, 200 if case == "A" else 300), (1.3333333333, 260), (1.0, 300)):
+                    failed = along == 0.9 and case == "A"
+                    row = _row(f"{len(rows):05d}", along, case, t, None if failed else peak, 10,
+                               status="failed" if failed else "ok", error="inside")
+                    rows.append({**row, "wall.body_region": region})
     written = risk_map.write(sweep, rows, tmp_path, lambda fig, path: captured.append(fig) or str(path))
     assert set(written) == {"risk_map.csv", "risk_map.png"}
     (fig,) = captured
     check_layout(fig, "risk_map.png")
     panels = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
-    assert len(panels) == 4  # one region: a top and a side view for each of the two cases
+    assert len(panels) == 2 * 2 * 3  # per region a row of top views and one of side views, a column per case
     titles = [ax.get_title() for ax in panels]
-    assert titles[0].startswith("case A, hand: top view") and titles[1].startswith("case B, hand: top view")
-    assert titles[2].startswith("case A, hand: side view")
+    assert titles[:3] == ["case A, hand: top view", "case B, hand: top view", "case B-physical, hand: top view"]
+    assert titles[3] == "case A, hand: side view (developed)" and titles[6] == "case A, lower_arm: top view"
     # Case A: safe to 1.5 at along 0.5 (a dot coloured 1.5), failed at 0.9 (a grey x, no colour).
     dots = [c for c in panels[0].collections if c.get_array() is not None]
     assert [float(v) for c in dots for v in c.get_array()] == [1.5]
@@ -262,6 +267,17 @@ def test_the_figure_hides_nothing_and_colours_by_the_highest_safe_speed(captured
     # Every panel's path is the base's flange path.
     path = risk_map.flange_path(validate(sweep)[0][2])
     np.testing.assert_allclose(panels[0].get_lines()[0].get_xydata(), path[:, :2])
+
+
+def test_a_view_stacks_positions_into_their_worst():
+    def entry(x, y, value, note="", status="ok"):
+        return {"x_m": x, "y_m": y, "status": status, "highest_safe_speed_scale": value, "note": note,
+                "non_monotone": False}
+
+    marks = risk_map._marks([entry(0, 0, 1.0, "at least"), entry(0.001, 0, 0.5), entry(0.5, 0, None),
+                             entry(1.0, 0, None, status="failed")], lambda e: (e["x_m"], e["y_m"]), span=1.0)
+    assert [(m["x"], m["value"], m["bound"], m["none"], m["ran"]) for m in marks] == [
+        (0, 0.5, False, False, True), (0.5, math.inf, True, True, True), (1.0, math.inf, True, False, False)]
 
 
 # --- end to end ---------------------------------------------------------------------------------------

@@ -271,13 +271,13 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     fastest tried (``verdict_speed_scale`` says which); ``max_peak_over_transient_limit`` is the worst
     over every speed tried. A position whose runs all failed (e.g. the arm starts inside the body part)
     has status "failed" and the first run's error as its note."""
-    from .sweep import base_configs, base_label, robot_facts
+    from .sweep import base_configs, robot_facts
 
     key = speed_key(sweep)
     cfgs = base_configs(sweep)
     ref = {label: cfg.trajectory.t_final for label, cfg in cfgs.items()}
     own = {label: own_scale(cfg, key) for label, cfg in cfgs.items()}
-    single = base_label(sweep.base_spec or sweep.base) if not sweep.multi_base else ""
+    single = _single_label(sweep, cfgs)
     robots = {label: robot_facts(cfg)["robot"] for label, cfg in cfgs.items()}
     groups: dict[tuple, list[dict]] = {}
     for r in sorted(rows, key=lambda r: r["run_id"]):
@@ -327,6 +327,12 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     return out
 
 
+def _single_label(sweep, cfgs: dict) -> str:
+    """The label of a sweep's one base (its scenario's name: the preset's, also when a sweep.toml is
+    rerun from its base.toml); "" with a base axis, whose rows carry their own."""
+    return "" if sweep.multi_base else (cfgs[""].name or sweep.base_spec or sweep.base)
+
+
 def _vec(text) -> list[float]:
     import json
 
@@ -355,37 +361,59 @@ CASE_ORDER = ("A", "B", "B-physical")
 CMAP = "viridis"
 
 
-def _worst(entries: list[dict], keep: tuple[str, ...]) -> dict[tuple, dict]:
-    """Entries merged over the coordinates not in `keep` (a projection): the lowest highest-safe speed
-    scaling (None, nothing safe, is the lowest), any failure and any non-monotone column kept."""
-    out: dict[tuple, dict] = {}
+#: Positions drawn closer than this fraction of a panel's span are one mark (the worst of them): a
+#: mark is about 1 % of a panel wide, so nearer ones would hide each other.
+STACK = 0.015
+
+
+def _marks(entries: list[dict], where, span: float) -> list[dict]:
+    """The marks of one view: each entry at `where(entry)` (x, y), entries drawn within STACK x `span`
+    of each other merged into one mark (a projection stacks them: the worst shows): the lowest highest
+    safe speed scaling (nothing safe is the lowest), a failure shown only where nothing ran, a
+    non-monotone column or a lower bound kept."""
+    marks: list[dict] = []
     for e in entries:
-        k = tuple(e[c] for c in keep)
-        o = out.setdefault(k, {"value": math.inf, "failed": False, "none": False, "non_monotone": False,
-                               "bound": False, "x": [], "y": [], "z": []})
-        for c in ("x", "y", "z"):
-            o[c].append(e[f"{c}_m"])
+        x, y = where(e)
+        m = next((m for m in marks if math.hypot(m["x"] - x, m["y"] - y) < STACK * span), None)
+        if m is None:
+            m = {"x": x, "y": y, "value": math.inf, "ran": False, "failed": False, "none": False,
+                 "non_monotone": False, "bound": True}
+            marks.append(m)
         if e["status"] != "ok":
-            o["failed"] = True
+            m["failed"] = True
             continue
+        m["ran"] = True
         v = e["highest_safe_speed_scale"]
         if v is None:
-            o["none"] = True
+            m["none"] = True
         else:
-            o["value"] = min(o["value"], v)
-        o["non_monotone"] |= bool(e["non_monotone"])
-        o["bound"] |= e["note"].startswith("at least")
-    return out
+            if v < m["value"]:
+                m["bound"] = e["note"].startswith("at least")
+            elif v == m["value"]:
+                m["bound"] &= e["note"].startswith("at least")
+            m["value"] = min(m["value"], v)
+        m["non_monotone"] |= bool(e["non_monotone"])
+    return marks
+
+
+def _ticks_inside(ax) -> None:
+    """Fix the axes' limits as they are now and keep only the ticks inside them (a locator also labels a
+    tick just beyond each end, never drawn, that a layout check would find on a neighbour's title)."""
+    for axis, get, put in ((ax.xaxis, ax.get_xlim, ax.set_xlim), (ax.yaxis, ax.get_ylim, ax.set_ylim)):
+        lo, hi = get()
+        put(lo, hi)
+        eps = 1e-9 * (hi - lo)
+        axis.set_ticks([t for t in axis.get_major_locator().tick_values(lo, hi) if lo - eps <= t <= hi + eps])
 
 
 def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax: float):
     """The map of one base: per body region a row of top views (x-y) and a row of side views (height
-    against the distance along the path: the path developed, so that nothing drawn hides another
-    position), one column per case (A, B, B-physical, those present). Each position is a dot coloured by
-    its highest safe speed scaling (one scale, 0 to `vmax`, for every panel; a projection shows the
-    worst of the positions it stacks); a black cross: nothing tried is safe; a grey x: the runs failed
-    (e.g. the arm starts inside the body part); a black ring: a non-monotone column; a white centre:
-    every speed tried was safe (a lower bound)."""
+    against the distance along the path: the path developed, so that the outward and return strokes of
+    a cycle do not hide each other), one column per case (A, B, B-physical, those present). Each
+    position is a dot coloured by its highest safe speed scaling (one scale, 0 to `vmax`, for every
+    panel); positions a view stacks (``_marks``) show the worst of them; a black cross: nothing tried is
+    safe; a grey x: the runs failed (e.g. the arm starts inside the body part); a black ring: a
+    non-monotone column; a white centre: every speed tried was safe (a lower bound)."""
     from matplotlib.colors import Normalize
     from matplotlib.lines import Line2D
 
@@ -396,12 +424,19 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
     cases = [c for c in CASE_ORDER if any(e["case"] == c for e in entries)]
     cases += sorted({e["case"] for e in entries} - set(cases))
     nrow, ncol = 2 * len(regions), len(cases)
-    fig, axes = new_figure((3.9 * ncol + 1.6, 3.3 * nrow + 1.2), nrow, ncol, squeeze=False)
+    fig, axes = new_figure((4.1 * ncol + 1.6, 3.3 * nrow + 1.2), nrow, ncol, squeeze=False)
     norm = Normalize(vmin=0.0, vmax=vmax)
     p3 = Path3(path_xyz)
-    s_of = {}  # along fraction -> distance along the path [m]
-    for e in entries:
-        s_of[e["along_fraction"]] = e["along_fraction"] * p3.length
+    pts = np.array([[e["x_m"], e["y_m"], e["z_m"]] for e in entries] or np.zeros((0, 3)))
+    both = np.vstack([path_xyz, pts, [[0.0, 0.0, path_xyz[0, 2]]]])  # the robot base is drawn too
+    span_top = float(max(np.ptp(both[:, 0]), np.ptp(both[:, 1]), 1e-3))
+    span_side = float(max(p3.length, np.ptp(both[:, 2]), 1e-3))
+    lo, hi = both[:, :2].min(axis=0), both[:, :2].max(axis=0)
+    half = 0.5 * span_top * 1.12  # a square view of the path and every position, 6 % margin each side
+    (cx, cy) = 0.5 * (lo + hi)
+    xlim, ylim = (cx - half, cx + half), (cy - half, cy + half)
+    views = (("top view", lambda e: (e["x_m"], e["y_m"]), span_top),
+             ("side view (developed)", lambda e: (e["along_fraction"] * p3.length, e["z_m"]), span_side))
     scatter = None
     for i, region in enumerate(regions):
         for j, case in enumerate(cases):
@@ -412,32 +447,29 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
             top.plot(0.0, 0.0, marker="P", color=palette.REFERENCE, ms=8, ls="none")
             side.plot(p3.s, path_xyz[:, 2], color=palette.CONTACT, lw=1.5)
             side.plot(0.0, path_xyz[0, 2], marker="s", color=palette.CONTACT, ms=6, ls="none")
-            for ax, keep, xy in ((top, ("along_fraction", "across_m"), lambda o, k: (np.mean(o["x"]),
-                                                                                     np.mean(o["y"]))),
-                                 (side, ("along_fraction", "up_m"), lambda o, k: (s_of[k[0]], np.mean(o["z"])))):
-                for k, o in _worst(sub, keep).items():
-                    x, y = xy(o, k)
-                    if o["failed"] and o["value"] == math.inf and not o["none"]:
-                        ax.plot(x, y, marker="x", color="0.55", ms=8, mew=2, ls="none")
-                        continue
-                    if o["none"]:
-                        ax.plot(x, y, marker="X", color="k", ms=9, ls="none")
-                        continue
-                    scatter = ax.scatter([x], [y], c=[o["value"]], cmap=CMAP, norm=norm, s=90,
-                                         edgecolors="k" if o["non_monotone"] else "none",
-                                         linewidths=2.0 if o["non_monotone"] else 0, zorder=3)
-                    if o["bound"]:
-                        ax.plot(x, y, marker="o", color="white", ms=3, ls="none", zorder=4)
-            top.set_aspect("equal", adjustable="datalim")
+            for ax, (view, where, span) in zip((top, side), views, strict=True):
+                for m in _marks(sub, where, span):
+                    if not m["ran"]:
+                        ax.plot(m["x"], m["y"], marker="x", color="0.55", ms=8, mew=2, ls="none")
+                    elif m["none"]:
+                        ax.plot(m["x"], m["y"], marker="X", color="k", ms=9, ls="none")
+                    else:
+                        scatter = ax.scatter([m["x"]], [m["y"]], c=[m["value"]], cmap=CMAP, norm=norm, s=90,
+                                             edgecolors="k" if m["non_monotone"] else "none",
+                                             linewidths=2.0 if m["non_monotone"] else 0, zorder=3)
+                        if m["bound"]:
+                            ax.plot(m["x"], m["y"], marker="o", color="white", ms=3, ls="none", zorder=4)
+                ax.set_title(f"case {case}, {region}: {view}", fontsize=9, color=palette.colour(case))
+                ax.grid(alpha=0.3)
+            top.set_xlim(*xlim)
+            top.set_ylim(*ylim)
+            top.set_aspect("equal", adjustable="box")  # limits fixed before drawing: no tick outside them
             top.set_xlabel("x [m]")
             top.set_ylabel("y [m]")
             side.set_xlabel("distance along the flange path [m]")
             side.set_ylabel("height z [m]")
             for ax in (top, side):
-                ax.grid(alpha=0.3)
-            top.set_title(f"case {case}, {region}: top view (worst over up)", fontsize=9, color=palette.colour(case))
-            side.set_title(f"case {case}, {region}: side view, developed (worst over across)", fontsize=9,
-                           color=palette.colour(case))
+                _ticks_inside(ax)
     if scatter is None:  # nothing to colour: a colour bar still gives the scale
         from matplotlib.cm import ScalarMappable
 
@@ -455,7 +487,8 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
                       label="white centre: every speed tried is safe (a lower bound)")]
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=7.5, frameon=False)
     fig.suptitle(f"risk map ({name}{', base ' + base if base else ''}): highest safe speed scaling per body-part "
-                 "position", fontsize=10)
+                 "position\n(where a view stacks positions, e.g. offsets up in the top view, the worst of them "
+                 "shows)", fontsize=10)
     return fig
 
 
@@ -463,7 +496,7 @@ def write(sweep, rows: list[dict], out: Path, save) -> dict[str, str]:
     """risk_map.csv and one risk_map.png per base (risk_map_LABEL.png with several bases), atomically;
     `save(fig, path)` writes a figure. Returns {name: path}."""
     from .outputs import atomic_write_text
-    from .sweep import base_configs, base_label
+    from .sweep import base_configs
 
     entries = table(sweep, rows)
     written = {}
@@ -474,7 +507,7 @@ def write(sweep, rows: list[dict], out: Path, save) -> dict[str, str]:
     ref = {label: cfg.trajectory.t_final for label, cfg in cfgs.items()}
     scales = [speed_scale(r, key, ref) for r in rows]
     vmax = max([s for s in scales if math.isfinite(s)] or [1.0])
-    single = base_label(sweep.base_spec or sweep.base) if not sweep.multi_base else ""
+    single = _single_label(sweep, cfgs)
     for label, cfg in cfgs.items():
         sub = [e for e in entries if e["base"] == (label or single)]
         if not sub:
