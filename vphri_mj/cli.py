@@ -94,7 +94,7 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
     """The lines `vphri run` prints: the headline metrics, in words where a quantity does not exist."""
     print(f"{cfg.name} (case {cfg.case}):")
     if s.get("first_contact_time_s") is None:
-        print("  no contact: the arm never touched the wall" if cfg.wall.enabled else "  no wall (free motion)")
+        print("  no contact: the arm never touched a body part" if cfg.body_parts else "  no wall (free motion)")
         keys = ("peak_joint_speed_rad_s", "free_motion_margin")
     else:
         keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "max_penetration_m",
@@ -105,6 +105,16 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         t_det = s.get("detection_time_s")
         print(f"  {'detection_time_s':32s} " + ("no detection (the trajectory never froze)" if t_det is None
                                                 else _fmt_value(t_det)))
+    parts = s.get("body_parts") or []
+    if len(parts) > 1 or any(p["mount"] != "clamped" for p in parts):
+        for p in parts:
+            within = "within" if p["peak_within_transient_limit"] and p["final_within_quasi_static_limit"] else "OVER"
+            print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): peak "
+                  f"{_fmt_value(p['peak_contact_force_N'])} N (closed form {_fmt_value(p['closed_form_peak_N'])} N), "
+                  "final "
+                  f"{_fmt_value(p['final_contact_force_N'])} N: {within} its ISO/TS 15066 limits")
+        if len(parts) > 1:
+            print(f"  {'worst_body_part':32s} {_fmt_value(s.get('worst_body_part'))}")
     print(f"wrote {out}/ ({files})")
 
 

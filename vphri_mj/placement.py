@@ -12,8 +12,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from .errors import ConfigError
 from .config import WALL_NAME
+from .errors import ConfigError
 from .wall import moves
 
 #: How far (m) the distance query looks; only penetrations (negative distances) matter here.

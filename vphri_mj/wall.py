@@ -26,8 +26,8 @@ import mujoco
 import numpy as np
 
 from . import kernels as K
-from .codes import CONTACT_MODELS, Contact
 from .bodies import part_dofs, place, place_all
+from .codes import CONTACT_MODELS, Contact
 from .config import WALL_NAME, WallConfig
 from .errors import ConfigError
 from .jit import jit

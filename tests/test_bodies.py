@@ -1,0 +1,240 @@
+"""Body parts (issue 14): clamped and transient mounts, several per scene, against ISO/TS 15066's own model.
+
+The reference is the standard's two-body model of a transient contact: the arm's effective mass m_R at
+the contact point and the body part's m_H, coupled by the tissue spring k, meet at the relative speed
+v_rel; with undamped tissue and nothing else acting during the contact, energy conservation in the
+relative coordinate gives the peak force F = v_rel sqrt(k mu), mu = (1/m_R + 1/m_H)^-1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+
+import mujoco
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj import bodies, iso
+from vphri_mj.config import BodyConfig, ScenarioConfig
+from vphri_mj.errors import ConfigError
+from vphri_mj.scenario_io import flatten, load_scenario, scenario_from_dict, scenario_to_toml, unflatten
+from vphri_mj.simulation import scenario_model
+
+#: The paper scenario's first contact: the point on the wall's face the arm meets (wrist 1), and the
+#: wall's outward normal there (paper-B's recording, t = 1.079 s).
+POINT = np.array([0.15676, -0.27440, 0.33661])
+NORMAL = np.array([-0.86852, -0.49566, 0.0])
+#: A hand-sized box (half extents [m]: 18 x 9 cm palm, 4 cm thick), turned like the paper's wall so
+#: that its 4 cm side faces the arm, its face where the wall's was.
+HAND = {"size": [0.09, 0.02, 0.045], "euler": [0.0, 0.0, -1.0522],
+        "pos": (POINT - 0.02 * NORMAL).round(4).tolist(), "body_region": "hand", "damping": 0.0}
+
+
+def hand_scenario(case: str, mount: str, **more) -> ScenarioConfig:
+    sets = {f"wall.{k}": v for k, v in {**HAND, "mount": mount, **more}.items()}
+    return load_scenario(f"paper-{case}", sets)
+
+
+def part(summary: dict, name: str = "wall") -> dict:
+    return next(p for p in summary["body_parts"] if p["name"] == name)
+
+
+@pytest.mark.parametrize("case", ["A", "B"])
+def test_transient_peak_matches_the_two_body_closed_form(case):
+    """A transient hand, undamped tissue: the peak against v_rel sqrt(k mu).
+
+    Conditions for the formula: nothing but the tissue acts between the masses during the contact.
+    The hand's contact is the shortest of Annex A's regions (half period pi sqrt(mu / k) = 8.3 ms
+    here), shorter than the detection delay (no freeze during the rise) and than the PD's response,
+    so the controller adds little. Measured residual (sim / closed form - 1): A 1.3 %, B 0.07 % at
+    dt = 1 ms, and 1.2 % / 0.9 % at dt = 0.25 ms: it does not shrink with dt, so it is not the
+    integrator but the drive the closed form leaves out (the PD keeps pushing the arm along the
+    still-moving reference during the rise). The tolerance, 2.5 %, is twice the largest measured; a
+    wrong mass in either body (m_H doubled: the peak rises 12 %; m_H left out, i.e. clamped: 3.3x)
+    is far outside it. Where the formula stops holding: test_closed_form_fails_for_long_contacts."""
+    s = vphri_mj.simulate(hand_scenario(case, "transient")).summary()
+    p = part(s)
+    assert p["mount"] == "transient" and p["human_effective_mass_kg"] == iso.region("hand").mass_kg
+    mu = 1.0 / (1.0 / p["robot_effective_mass_kg"] + 1.0 / p["human_effective_mass_kg"])
+    assert p["reduced_mass_kg"] == pytest.approx(mu, rel=1e-12)
+    expected = p["approach_speed_m_s"] * math.sqrt(75_000.0 * mu)  # Annex A: the hand's 75 N/mm
+    assert p["closed_form_peak_N"] == pytest.approx(expected, rel=1e-12)
+    assert p["impact_peak_force_N"] == pytest.approx(expected, rel=0.025)
+    # The same contact clamped: the support does not yield, mu = m_R, and the peak is sqrt(m_R / mu)
+    # times higher (the closed form's ratio, 3.3 for the hand).
+    c = part(vphri_mj.simulate(hand_scenario(case, "clamped")).summary())
+    assert c["reduced_mass_kg"] == pytest.approx(c["robot_effective_mass_kg"])
+    assert c["human_effective_mass_kg"] is None
+    ratio = c["impact_peak_force_N"] / p["impact_peak_force_N"]
+    assert ratio == pytest.approx(math.sqrt(c["reduced_mass_kg"] / p["reduced_mass_kg"]), rel=0.05)
+
+
+@pytest.mark.slow
+def test_closed_form_fails_for_long_contacts():
+    """Where the two-body formula stops holding: a longer contact (heavier, softer regions) gives the
+    controller time to push. Case A, transient, undamped: the residual grows with the contact's half
+    period, from 1.3 % for the hand (8 ms) to 6 % for the upper arm (25 ms); it is the same at dt = 0.5
+    ms (6.3 %, measured), so it is physics the formula leaves out, not discretisation."""
+    out = {}
+    for region in ("hand", "upper_arm"):
+        p = part(vphri_mj.simulate(hand_scenario("A", "transient", body_region=region)).summary())
+        half_period = math.pi * math.sqrt(p["reduced_mass_kg"] / p["stiffness_N_per_m"])
+        out[region] = (half_period, p["impact_peak_force_N"] / p["closed_form_peak_N"] - 1.0)
+    assert out["upper_arm"][0] > 2.5 * out["hand"][0]
+    assert out["upper_arm"][1] > 3.0 * out["hand"][1] > 0  # the sim is above: the PD adds force
+    assert out["upper_arm"][1] > 0.04
+
+
+def test_newtons_third_law_on_the_transient_part():
+    """The part moves by exactly the reaction of the force it exerts on the arm: its recorded centre
+    obeys m_H x'' = -F - k_h x - c x' (semi-implicit Euler: x_{k+1} - 2 x_k + x_{k-1} = dt^2 a_k). The
+    holding spring and damper are the only other forces, and they are evaluated here from the record
+    too, so the check is to rounding (MuJoCo's implicit damping changes c x' by c dt / m_H = 6e-2
+    relative of a term that is itself below 1e-2 of F near the peak: 2e-3 N at most)."""
+    cfg = hand_scenario("B", "transient")
+    r = vphri_mj.simulate(cfg)
+    dt, m_h = cfg.timestep, iso.region("hand").mass_kg
+    k_h, c_h = bodies.hold_gains(cfg.wall)
+    x, f = r["wall_position"], r["wall_force"]
+    x0 = np.asarray(cfg.wall.pos)
+    touching = np.flatnonzero(r["wall_force_norm"] > 1.0)
+    assert touching.size > 5
+    for k in touching[1:-1]:
+        a = (x[k + 1] - 2 * x[k] + x[k - 1]) / dt**2
+        v = (x[k + 1] - x[k]) / dt
+        hold = -k_h * (x[k] - x0) - c_h * v
+        np.testing.assert_allclose(m_h * a, -f[k] + hold, atol=5e-3 + 1e-6 * np.abs(f[k]).max())
+
+
+def test_clamped_wall_is_the_single_wall_of_before():
+    """[wall] mount = "clamped" is today's wall: its part record is the aggregate record, the model is
+    the scene as it was (no edit of the spec), the summary's top-level verdict is the part's."""
+    cfg = vphri_mj.preset("paper-B")
+    assert cfg.wall.mount == "clamped" and not bodies.needs_spec(cfg)
+    r = vphri_mj.simulate(cfg)
+    for col, aggregate in (("force", "contact_force"), ("force_norm", "contact_force_norm"),
+                           ("penetration", "penetration"), ("point", "contact_point"), ("normal", "contact_normal"),
+                           ("body", "contact_body")):
+        np.testing.assert_array_equal(r[f"wall_{col}"], r[aggregate])
+    s = r.summary()
+    assert s["worst_body_part"] == "wall" and len(s["body_parts"]) == 1
+    p = s["body_parts"][0]
+    assert p["peak_contact_force_N"] == s["peak_contact_force_N"]
+    assert p["closed_form_peak_N"] == pytest.approx(s["impact_closed_form_peak_N"], rel=1e-12)
+
+
+def flange_body_at(cfg: ScenarioConfig, t: float, body: str) -> np.ndarray:
+    """Where an arm body is at time t of the unfrozen motion (forward kinematics of the reference)."""
+    from vphri_mj.trajectory import reference
+
+    m, d, qi = scenario_model(cfg)
+    d.qpos[qi] = reference(cfg, np.array([t]))[0]
+    mujoco.mj_kinematics(m, d)
+    return d.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)].copy()
+
+
+def test_several_body_parts_each_with_its_own_record():
+    """A transient hand on the path and a clamped lower arm further along it; no reaction, so the arm
+    meets both. Each part has its own force record and verdict (its region's limits); the aggregate
+    force is their sum; the worst is the part furthest over (or nearest to) its limits."""
+    base = hand_scenario("A", "transient", damping=20.0)
+    later = flange_body_at(base, 1.6, "wrist_1_link")
+    doc = unflatten(flatten(base))
+    doc["detection"]["reaction"] = "none"
+    doc["body"] = [{"name": "forearm", "body_region": "lower_arm", "pos": later.round(4).tolist(),
+                    "size": [0.05, 0.05, 0.05], "damping": 20.0}]
+    cfg = scenario_from_dict(doc)
+    assert [n for n, _ in cfg.body_parts] == ["wall", "forearm"]
+    r = vphri_mj.simulate(cfg)
+    np.testing.assert_allclose(r["wall_force"] + r["forearm_force"], r["contact_force"], atol=1e-9)
+    s = r.summary()
+    hand, arm = part(s, "wall"), part(s, "forearm")
+    assert hand["first_contact_time_s"] < arm["first_contact_time_s"] < 1.6
+    assert arm["mount"] == "clamped" and arm["iso_transient_limit_N"] == iso.region("lower_arm").transient_N
+    assert hand["iso_transient_limit_N"] == iso.region("hand").transient_N
+    for p in (hand, arm):
+        assert p["peak_contact_force_N"] == pytest.approx(r[f"{p['name']}_force_norm"].max())
+        assert p["peak_over_transient_limit"] == pytest.approx(p["peak_contact_force_N"] / p["iso_transient_limit_N"])
+    score = {p["name"]: max(p["peak_over_transient_limit"], p["final_contact_force_N"] / p["iso_quasi_static_limit_N"])
+             for p in (hand, arm)}
+    assert s["worst_body_part"] == max(score, key=score.get)
+    worst = part(s, s["worst_body_part"])
+    assert s["peak_over_transient_limit"] == worst["peak_over_transient_limit"]
+    assert s["body_region"] == worst["body_region"]
+    # The forearm is clamped: it never moves; the hand is pushed away.
+    assert arm["max_displacement_m"] == 0.0 and hand["max_displacement_m"] > 0.01
+
+
+def test_body_tables_load_check_and_round_trip(tmp_path):
+    text = """
+name = "two"
+[trajectory]
+q0 = [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0]
+qf = [2.2, -1.2, 1.4, -1.57, -1.5708, 0.0]
+[[body]]
+name = "hand"
+mount = "transient"
+pos = [0.5, 0.5, 0.3]
+size = [0.09, 0.02, 0.045]
+[[body]]
+name = "chest"
+body_region = "chest"
+pos = [-0.5, 0.5, 0.3]
+"""
+    f = tmp_path / "two.toml"
+    f.write_text(text)
+    cfg = load_scenario(f, {"body.hand.human_mass": 0.8})
+    assert not cfg.wall.enabled  # [[body]] without [wall]: no default wall
+    assert [(n, p.mount) for n, p in cfg.body_parts] == [("hand", "transient"), ("chest", "clamped")]
+    assert cfg.bodies[0].m_h == 0.8 and cfg.bodies[1].m_h == iso.region("chest").mass_kg
+    back = scenario_from_dict(tomllib.loads(scenario_to_toml(cfg)))
+    assert back == cfg
+    assert scenario_from_dict(unflatten(flatten(cfg))) == cfg
+    m, d, _ = scenario_model(cfg)
+    hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "body_hand")
+    assert m.body_dofnum[hand] == 3 and m.body_mass[hand] == pytest.approx(0.8) and m.body_gravcomp[hand] == 1
+    assert m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "body_chest")] >= 0
+    r = vphri_mj.simulate(cfg)  # both out of reach: no contact, both records zero
+    assert r.summary()["body_parts"][0]["peak_contact_force_N"] == 0.0
+
+
+@pytest.mark.parametrize("doc, message", [
+    ({"body": [{"pos": [0, 0, 1]}]}, "every [[body]] needs a name"),
+    ({"body": [{"name": "wall"}]}, "'wall' is the [wall] section's body part"),
+    ({"body": [{"name": "a"}, {"name": "a"}]}, "two [[body]] tables are named 'a'"),
+    ({"body": [{"name": "../x"}]}, "is not a valid name"),
+    ({"body": [{"name": "a", "mount": "floating"}]}, "body.a.mount: must be one of 'clamped', 'transient'"),
+    ({"body": [{"name": "a", "human_mass": -1.0}]}, "body.a.human_mass: must be > 0.0"),
+    ({"body": [{"name": "a", "contact_model": "native"}]}, "needs the [wall] to be the scene's only body part"),
+    ({"body": [{"name": "a", "stifness": 1.0}]}, "unknown key 'body.a.stifness'; did you mean 'stiffness'?"),
+    ({"body": {"name": "a"}}, "expected [[body]] tables"),
+    ({"wall": {"mount": "transient", "hold_frequency": 0.0}}, "wall.hold_frequency: must be > 0.0"),
+])
+def test_bad_body_parts_are_refused(doc, message):
+    full = {"trajectory": {"q0": [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0], "qf": [2.2, -1.2, 1.4, -1.57, -1.5708, 0.0]},
+            **doc}
+    with pytest.raises(ConfigError, match=None) as info:
+        scenario_from_dict(full)
+    assert message in str(info.value)
+
+
+def test_a_part_the_arm_starts_inside_is_refused():
+    cfg = vphri_mj.preset("paper-B")
+    start = flange_body_at(cfg, 0.0, "wrist_1_link")
+    bad = dataclasses.replace(cfg, bodies=(BodyConfig(name="hand", pos=tuple(start), size=(0.05, 0.05, 0.05)),))
+    with pytest.raises(ConfigError, match=r"body.hand.pos: the body part 'hand' .* the arm starts inside it"):
+        vphri_mj.simulate(bad)
+
+
+def test_transient_stability_uses_the_reduced_mass():
+    """A transient part's tissue mode is sqrt(k / mu), faster than the clamped sqrt(k / m_R). With k =
+    4e6 N/m: clamped against the lightest arm contact (wrist 3, 2.12 kg) 1372 rad/s, stable at 1 ms
+    (largest stable dt 1.46 ms); a 0.05 kg transient part (mu = 0.0488 kg) 9049 rad/s, stable only
+    below 0.22 ms, so the 1 ms run is refused."""
+    cfg = hand_scenario("A", "transient", human_mass=0.05, stiffness=4e6)
+    with pytest.raises(ConfigError, match=r"wall \(Ks = 4e\+06 N/m.*m_H = 0.05 kg: mu = 0.0"):
+        vphri_mj.simulate(cfg)
+    vphri_mj.Scenario(hand_scenario("A", "clamped", stiffness=4e6)).check()  # clamped: sqrt(k / m_R) passes
