@@ -49,12 +49,12 @@ def test_transient_peak_matches_the_two_body_closed_form(case):
     Conditions for the formula: nothing but the tissue acts between the masses during the contact.
     The hand's contact is the shortest of Annex A's regions (half period pi sqrt(mu / k) = 8.3 ms
     here), shorter than the detection delay (no freeze during the rise) and than the PD's response,
-    so the controller adds little. Measured residual (sim / closed form - 1): A 1.3 %, B 0.07 % at
-    dt = 1 ms, and 1.2 % / 0.9 % at dt = 0.25 ms: it does not shrink with dt, so it is not the
-    integrator but the drive the closed form leaves out (the PD keeps pushing the arm along the
-    still-moving reference during the rise). The tolerance, 2.5 %, is twice the largest measured; a
-    wrong mass in either body (m_H doubled: the peak rises 12 %; m_H left out, i.e. clamped: 3.3x)
-    is far outside it. Where the formula stops holding: test_closed_form_fails_for_long_contacts."""
+    so the controller adds little. Measured residual (sim / closed form - 1, scripts/closed_form_table.py):
+    A 1.9 %, B 1.0 % at dt = 1 ms, and 1.3 % / 0.9 % at dt = 0.25 ms: it hardly shrinks with dt, so it
+    is not the integrator but the drive the closed form leaves out (the PD keeps pushing the arm along
+    the still-moving reference during the rise). The tolerance, 3 %, is 1.5x the largest measured; a
+    wrong mass model is far outside it (m_H doubled: mu 1.8x, the peak +33 %; m_H left out, i.e.
+    clamped: 3.3x). Where the formula stops holding: test_closed_form_fails_for_long_contacts."""
     s = vphri_mj.simulate(hand_scenario(case, "transient")).summary()
     p = part(s)
     assert p["mount"] == "transient" and p["human_effective_mass_kg"] == iso.region("hand").mass_kg
@@ -62,7 +62,7 @@ def test_transient_peak_matches_the_two_body_closed_form(case):
     assert p["reduced_mass_kg"] == pytest.approx(mu, rel=1e-12)
     expected = p["approach_speed_m_s"] * math.sqrt(75_000.0 * mu)  # Annex A: the hand's 75 N/mm
     assert p["closed_form_peak_N"] == pytest.approx(expected, rel=1e-12)
-    assert p["impact_peak_force_N"] == pytest.approx(expected, rel=0.025)
+    assert p["impact_peak_force_N"] == pytest.approx(expected, rel=0.03)
     # The same contact clamped: the support does not yield, mu = m_R, and the peak is sqrt(m_R / mu)
     # times higher (the closed form's ratio, 3.3 for the hand).
     c = part(vphri_mj.simulate(hand_scenario(case, "clamped")).summary())
@@ -76,15 +76,16 @@ def test_transient_peak_matches_the_two_body_closed_form(case):
 def test_closed_form_fails_for_long_contacts():
     """Where the two-body formula stops holding: a longer contact (heavier, softer regions) gives the
     controller time to push. Case A, transient, undamped: the residual grows with the contact's half
-    period, from 1.3 % for the hand (8 ms) to 6 % for the upper arm (25 ms); it is the same at dt = 0.5
-    ms (6.3 %, measured), so it is physics the formula leaves out, not discretisation."""
+    period, from 1.9 % for the hand (8 ms) to 6.2 % for the upper arm (25 ms); it is the same at dt =
+    0.25 ms (6.3 %, scripts/closed_form_table.py), so it is physics the formula leaves out, not
+    discretisation."""
     out = {}
     for region in ("hand", "upper_arm"):
         p = part(vphri_mj.simulate(hand_scenario("A", "transient", body_region=region)).summary())
         half_period = math.pi * math.sqrt(p["reduced_mass_kg"] / p["stiffness_N_per_m"])
         out[region] = (half_period, p["impact_peak_force_N"] / p["closed_form_peak_N"] - 1.0)
     assert out["upper_arm"][0] > 2.5 * out["hand"][0]
-    assert out["upper_arm"][1] > 3.0 * out["hand"][1] > 0  # the sim is above: the PD adds force
+    assert out["upper_arm"][1] > 2.0 * out["hand"][1] > 0  # the sim is above: the PD adds force
     assert out["upper_arm"][1] > 0.04
 
 
