@@ -13,8 +13,8 @@ Beside it: the formula's speed v = F / sqrt(k mu) with the standard's m_R = M/2 
 mass, payload 0), and the same formula with m_R from the configuration at the contact (the arm's
 effective mass along the normal, as the simulation has it; for a clamped part mu = m_R: it cannot
 recoil, m_H drops out, while the standard's quasi-static formula keeps its transient mu). The
-difference between the two formula columns is the standard's mass model; between the configuration's formula and the simulation, the
-controller, the freeze and (B) the virtual joint.
+difference between the two formula columns is the standard's mass model; between the
+configuration's formula and the simulation, the controller, the freeze and (B) the virtual joint.
 
     python scripts/pfl_comparison.py                 # every built-in robot (about 3 minutes on 2 cores)
     python scripts/pfl_comparison.py --robot ur3     # one robot
