@@ -6,7 +6,8 @@
   vphri presets                               list the presets
   vphri preset NAME                           print a preset as an editable TOML file
   vphri view SCENARIO                         replay a run in MuJoCo's interactive viewer
-  vphri sweep SWEEP [--scheduler ADDRESS]     a resumable parameter sweep, ISO/TS 15066 envelope
+  vphri sweep SWEEP [--scheduler ADDRESS]     a resumable parameter sweep, ISO/TS 15066 envelope, risk map
+            [--base PRESET_OR_FILE]
   vphri bench [--json]                        the loop's cost against raw MuJoCo
   vphri frame [SCENARIO] [--overwrite]        a still frame: a scenario's start pose with its wall
 
@@ -390,7 +391,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_view)
 
     p = sub.add_parser("sweep", help="a parameter sweep (a sweep preset or TOML file), resumable")
-    p.add_argument("sweep", help="sweep preset (speed-envelope, stiffness-damping) or path to a sweep .toml")
+    p.add_argument("sweep", help="sweep preset (speed-envelope, risk-map, ...: vphri presets) or path to a sweep .toml")
     p.add_argument("--out", help=f"output directory, new or this sweep's own to resume it (default: "
                    f"{DEFAULT_OUT}/sweeps/NAME)")
     p.add_argument("--workers", type=_positive(int), help="local processes (default: all cores)")

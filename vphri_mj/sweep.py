@@ -37,6 +37,12 @@ two more columns say which robot it is: ``robot`` (the robot's name, vphri robot
 ``robot_moving_mass_kg`` (its moving mass, for ISO/TS 15066's PFL formula in the report). Every
 other axis's key must exist in every base (an error names the axis and the base).
 
+The body part's position as an axis (vphri_mj.risk_map): ``key = "wall.pos"`` with ``grid = { along
+= [...], across = [...], up = [...] }``, a grid near the task's flange path, expanded by ``validate``
+for each run from its own base's path (its runs' parameters then hold the grid coordinates and
+``wall.pos``, ``wall.euler``); the report is the risk map. ``with_base`` (``vphri sweep --base``)
+replaces the base scenario of a sweep without a base axis, e.g. to run the risk map on any robot.
+
 Before anything runs or is written, every run's scenario is built and checked (``validate``): a bad
 axis value is refused naming the axis, the value and what is allowed.
 
