@@ -132,6 +132,25 @@ def test_a_path_in_a_vertical_stretch_borrows_the_nearest_horizontal_direction()
         risk_map.Path3(down)
 
 
+def test_a_base_axis_places_each_base_on_its_own_path():
+    doc = {"name": "two", "axis": [{"key": "base", "values": ["paper-B", "ur5e-B"]}, *GRID_DOC["axis"][:1]]}
+    both = validate(sweep_from_dict(doc))
+    for base in ("paper-B", "ur5e-B"):
+        alone = validate(with_base(sweep_from_dict(GRID_DOC), base))
+        mine = [p for _, p, _ in both if p["base"] == base]
+        assert [p["wall.pos"] for p in mine] == [p["wall.pos"] for _, p, _ in alone[::2]]  # alone: x 2 speeds
+        assert [p["wall.euler"] for p in mine] == [p["wall.euler"] for _, p, _ in alone[::2]]
+
+
+def test_base_refusals():
+    with pytest.raises(ConfigError, match="--base: sweep 'robots-envelope' has an axis over its base scenarios"):
+        with_base(load_sweep("robots-envelope"), "ur5e-B")
+    doc = {"name": "s", "base": "paper-B", "axis": [{"key": "joint.kmax", "values": [[1, 2, 3, 4, 5, 6]]}]}
+    assert with_base(sweep_from_dict(doc), "ur5e-B").base == "ur5e-B"
+    with pytest.raises(ConfigError, match="--base: unknown preset 'ur5-B'"):
+        with_base(sweep_from_dict(doc), "ur5-B")
+
+
 @pytest.mark.parametrize("grid, match", [
     ({"along": [1.5]}, "grid.along value 1.5"),
     ({"across": [0.0]}, "needs along"),

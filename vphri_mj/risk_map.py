@@ -281,8 +281,11 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     robots = {label: robot_facts(cfg)["robot"] for label, cfg in cfgs.items()}
     groups: dict[tuple, list[dict]] = {}
     for r in sorted(rows, key=lambda r: r["run_id"]):
-        region = r.get("wall.body_region") or r.get("body_region") or ""
-        g = (r.get("base", ""), *(r.get(c, "") for c in COLUMNS), region, r.get("case", ""))
+        label = r.get("base", "")
+        # Without an axis over them, the base's own region and case (a failed run's row has no summary).
+        region = r.get("wall.body_region") or cfgs[label].wall.body_region
+        case = r.get("case") or cfgs[label].case
+        g = (label, *(r.get(c, "") for c in COLUMNS), region, case)
         groups.setdefault(g, []).append(r)
     out = []
     for (base, along, across, up, region, case), runs in groups.items():
