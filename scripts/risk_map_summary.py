@@ -1,0 +1,61 @@
+"""What a risk map says, in numbers: per base and body region, how many positions each case leaves safe
+at some speed scaling, at the base's own speed, and where the virtual joint (B) allows a higher or a
+lower highest safe speed scaling than rigid control (A), and B-physical against A. The tallies of
+docs/paper-notes.md ("Beyond the paper: the risk map").
+
+    python scripts/risk_map_summary.py vphri-out/sweeps/risk-map
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+
+def _value(entry: dict) -> float:
+    """The highest safe speed scaling of an entry, 0 for "nothing tried is safe"."""
+    return float(entry["highest_safe_speed_scale"]) if entry["highest_safe_speed_scale"] else 0.0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("directory", help="a risk map's sweep directory (holding risk_map.csv)")
+    args = ap.parse_args()
+    with open(Path(args.directory) / "risk_map.csv", newline="") as f:
+        entries = list(csv.DictReader(f))
+    by = defaultdict(dict)  # (base, region) -> {position: {case: entry}}
+    for e in entries:
+        pos = (e["along_fraction"], e["across_m"], e["up_m"])
+        by[(e["base"], e["body_region"])].setdefault(pos, {})[e["case"]] = e
+    print("| base | region | positions (failed in some case) | case | safe at some speed | safe at own speed | "
+          "nothing safe | non-monotone | median highest safe |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (base, region), positions in sorted(by.items()):
+        ran = {p: c for p, c in positions.items() if all(e["status"] == "ok" for e in c.values())}
+        for case in ("A", "B", "B-physical"):
+            es = [c[case] for c in ran.values() if case in c]
+            if not es:
+                continue
+            safe = [e for e in es if e["highest_safe_speed_scale"]]
+            own = [e for e in es if e["peak_within_transient_limit"] == "True"
+                   and e["final_within_quasi_static_limit"] == "True"]
+            values = sorted(_value(e) for e in es)
+            print(f"| {base} | {region} | {len(positions)} ({len(positions) - len(ran)}) | {case} | {len(safe)} | "
+                  f"{len(own)} | {len(es) - len(safe)} | {sum(e['non_monotone'] == 'True' for e in es)} | "
+                  f"{values[len(values) // 2]:g} |")
+    print()
+    print("| base | region | compared | higher than A | equal | lower than A |")
+    print("|---|---|---|---|---|---|")
+    for (base, region), positions in sorted(by.items()):
+        for case in ("B", "B-physical"):
+            pairs = [(_value(c["A"]), _value(c[case])) for c in positions.values()
+                     if "A" in c and case in c and c["A"]["status"] == c[case]["status"] == "ok"]
+            if pairs:
+                print(f"| {base} | {region}: {case} | {len(pairs)} | {sum(b > a for a, b in pairs)} | "
+                      f"{sum(b == a for a, b in pairs)} | {sum(b < a for a, b in pairs)} |")
+
+
+if __name__ == "__main__":
+    main()
