@@ -481,7 +481,8 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
                  "final within quasi-static)", shrink=0.6)
     handles = [Line2D([], [], color=palette.CONTACT, lw=1.5, label="flange path of the task"),
                Line2D([], [], color=palette.CONTACT, marker="s", ls="none", label="task start"),
-               Line2D([], [], color=palette.REFERENCE, marker="P", ls="none", label="robot base (x = y = 0)"),
+               Line2D([], [], color=palette.REFERENCE, marker="P", ls="none",
+                      label="x = y = 0: the world origin (a built-in robot's base)"),
                Line2D([], [], color="k", marker="X", ls="none", label="nothing tried is safe"),
                Line2D([], [], color="0.55", marker="x", mew=2, ls="none",
                       label="runs failed (e.g. the arm starts inside the body part)"),
