@@ -37,6 +37,11 @@ from .naming import object_id
 
 #: The colour of a body part in the renderings (the scene's wall class: skin-like, translucent).
 RGBA = (0.85, 0.55, 0.45, 0.55)
+#: The collision bit the body parts share (contype and conaffinity): a transient part pushed into
+#: another part stops there (MuJoCo's soft contact, the rest of the body pressing back) instead of
+#: passing through it; no robot, floor or scene geom of the bundled models uses this bit, so the
+#: arm's contact stays the loop's Eq. 13 code alone.
+PART_BIT = 1 << 20
 
 
 def body_name(name: str) -> str:
@@ -116,8 +121,12 @@ def place(model: mujoco.MjModel, data: mujoco.MjData, name: str, part: WallConfi
     model.geom_size[geom] = part.size
     model.geom_rbound[geom] = float(np.linalg.norm(part.size))
     native = part.enabled and part.contact_model == "native"
-    model.geom_conaffinity[geom] = 1 if native else 0
-    model.geom_contype[geom] = 0
+    model.geom_conaffinity[geom] = (1 if native else 0) | (PART_BIT if part.enabled else 0)
+    model.geom_contype[geom] = PART_BIT if part.enabled else 0
+    # MuJoCo's broad phase filters by the bits of the body too (the OR of its geoms', set at compile).
+    b = int(model.geom_bodyid[geom])
+    model.body_contype[b] = np.bitwise_or.reduce(model.geom_contype[model.geom_bodyid == b])
+    model.body_conaffinity[b] = np.bitwise_or.reduce(model.geom_conaffinity[model.geom_bodyid == b])
     if not part.enabled:
         model.geom_rgba[geom, 3] = 0.0
     return geom
@@ -163,3 +172,16 @@ def place_all(model: mujoco.MjModel, data: mujoco.MjData, cfg: ScenarioConfig) -
 def _has_wall(model: mujoco.MjModel) -> bool:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, WALL_NAME) >= 0 and \
         mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, WALL_NAME) >= 0
+
+
+def replay(model: mujoco.MjModel, data: mujoco.MjData, cfg: ScenarioConfig, rec, k: int) -> None:
+    """Move each transient part of a replayed scene to where the recording has it at step k (its slide
+    joints: the recorded centre minus the rest pose); clamped parts stay where they are."""
+    for name, part in cfg.body_parts:
+        if not part.transient:
+            continue
+        dofs = part_dofs(model, name)
+        body = object_id(model, "body", body_name(name))
+        adr = model.jnt_qposadr[model.body_jntadr[body]]
+        offset = rec[f"{name}_position"][k] - np.asarray(part.pos)
+        data.qpos[adr:adr + dofs.size] = offset[:dofs.size]

@@ -94,7 +94,9 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
     """The lines `vphri run` prints: the headline metrics, in words where a quantity does not exist."""
     print(f"{cfg.name} (case {cfg.case}):")
     if s.get("first_contact_time_s") is None:
-        print("  no contact: the arm never touched a body part" if cfg.body_parts else "  no wall (free motion)")
+        parts = [name for name, _ in cfg.body_parts]
+        print("  no wall (free motion)" if not parts else "  no contact: the arm never touched the wall"
+              if parts == ["wall"] else "  no contact: the arm never touched a body part")
         keys = ("peak_joint_speed_rad_s", "free_motion_margin")
     else:
         keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "max_penetration_m",
@@ -217,6 +219,7 @@ def _cmd_view(args) -> int:
     import mujoco
     import mujoco.viewer
 
+    from . import bodies
     from .reproduce import run_with_progress
     from .simulation import scenario_model
 
@@ -228,6 +231,7 @@ def _cmd_view(args) -> int:
             t = (time.monotonic() - start) * args.speed % float(result.t[-1])
             k = int(t / cfg.timestep)
             data.qpos[qpos_idx] = result["q"][k]
+            bodies.replay(model, data, cfg, result.recording, k)
             mujoco.mj_forward(model, data)
             viewer.sync()
             time.sleep(1 / 60)

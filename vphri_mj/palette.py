@@ -31,8 +31,11 @@ CASES = {
 #: colour per robot would only make case B look different from robot to robot.
 ROBOT_PRESETS = tuple(f"{robot}-{case}" for robot in ("ur3e", "ur5e", "ur10e", "panda")
                       for case in ("A", "B", "B-physical"))
+#: Scenes of their own, each run as the cases: they take the case's colour too (a figure compares the
+#: cases of one scene).
+SCENE_PRESETS = {"paper-A-hand-chest": "A", "paper-B-hand-chest": "B"}
 CASE_PRESETS = {"paper-A": "A", "paper-B": "B", "paper-B-physical": "B-physical",
-                **{name: name.split("-", 1)[1] for name in ROBOT_PRESETS}}
+                **{name: name.split("-", 1)[1] for name in ROBOT_PRESETS}, **SCENE_PRESETS}
 
 #: Every other preset `vphri presets` lists.
 VARIANTS = {

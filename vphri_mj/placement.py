@@ -20,16 +20,18 @@ from .wall import moves
 _DISTMAX = 0.05
 
 
-def overlaps(model: mujoco.MjModel, data: mujoco.MjData, wall_geom: int) -> list[dict]:
-    """Every collision geom of the robot (moving links and its fixed base; not the world's floor)
-    that reaches into the wall at data's state: geom, body, whether it moves, depth [m]."""
+def overlaps(model: mujoco.MjModel, data: mujoco.MjData, wall_geom: int, parts: tuple[int, ...] = ()) -> list[dict]:
+    """Every collision geom of the robot (moving links and its fixed base; not the world's floor nor
+    the other body parts, `parts`: their geoms) that reaches into the wall at data's state: geom, body,
+    whether it moves, depth [m]."""
     mujoco.mj_kinematics(model, data)
     wall_body = model.geom_bodyid[wall_geom]
+    others = {int(model.geom_bodyid[g]) for g in parts}
     fromto = np.zeros(6)
     out = []
     for g in range(model.ngeom):
         body = int(model.geom_bodyid[g])
-        if g == wall_geom or body in (0, wall_body) or not model.geom_contype[g]:
+        if g == wall_geom or body in (0, wall_body) or body in others or not model.geom_contype[g]:
             continue
         depth = -mujoco.mj_geomDistance(model, data, g, wall_geom, _DISTMAX, fromto)
         if depth > 0:
@@ -50,7 +52,7 @@ def check(scenario) -> None:
     data = mujoco.MjData(plant.model)
     data.qpos[plant.qpos_idx] = cfg.trajectory.q0
     for part in scenario.wall.parts:
-        found = overlaps(plant.model, data, part.geom)
+        found = overlaps(plant.model, data, part.geom, tuple(p.geom for p in scenario.wall.parts))
         if not found:
             continue
         where = "wall" if part.name == WALL_NAME else f"body.{part.name}"

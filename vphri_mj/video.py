@@ -23,7 +23,7 @@ import mediapy
 import mujoco
 import numpy as np
 
-from . import palette
+from . import bodies, palette
 from .errors import ConfigError
 from .naming import object_id
 from .outputs import atomic_write
@@ -77,6 +77,7 @@ def render_case(result: Result, times: np.ndarray, camera: str = "overview", wid
         for i, ti in enumerate(times):
             k = min(int(np.searchsorted(t, ti - 1e-12)), t.size - 1)
             data.qpos[qpos_idx] = result["q"][k]
+            bodies.replay(model, data, result.config, result.recording, k)
             mujoco.mj_kinematics(model, data)
             mujoco.mj_camlight(model, data)
             renderer.update_scene(data, camera=cam)
