@@ -239,3 +239,19 @@ def test_transient_stability_uses_the_reduced_mass():
     with pytest.raises(ConfigError, match=r"wall \(Ks = 4e\+06 N/m.*m_H = 0.05 kg: mu = 0.0"):
         vphri_mj.simulate(cfg)
     vphri_mj.Scenario(hand_scenario("A", "clamped", stiffness=4e6)).check()  # clamped: sqrt(k / m_R) passes
+
+
+def test_a_pushed_hand_is_clamped_by_the_chest_behind_it():
+    """paper-A-hand-chest: the freeze misses the light hand, the arm pushes it 15 cm into the chest behind
+    it, where the parts' own contact stops it: the free contact becomes a clamping. Until the peak the
+    hand never passes the chest's face (its travel along the push stays within the 0.15 m gap plus the
+    soft contact's few millimetres), and the peak is far above the same run without the chest, where
+    the hand is pushed on freely."""
+    cfg = vphri_mj.preset("paper-A-hand-chest")
+    r = vphri_mj.simulate(cfg)
+    travel = (r["wall_position"] - r["wall_position"][0]) @ (-NORMAL)
+    k_peak = int(np.argmax(r["wall_force_norm"]))
+    assert travel[:k_peak].max() < 0.15 + 0.005
+    alone = vphri_mj.simulate(dataclasses.replace(cfg, bodies=()))
+    assert r["wall_force_norm"].max() > 3.0 * alone["wall_force_norm"].max()
+    assert ((alone["wall_position"] - alone["wall_position"][0]) @ (-NORMAL)).max() > 0.15 + 0.02
