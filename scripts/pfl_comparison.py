@@ -16,7 +16,7 @@ recoil, m_H drops out, while the standard's quasi-static formula keeps its trans
 difference between the two formula columns is the standard's mass model; between the
 configuration's formula and the simulation, the controller, the freeze and (B) the virtual joint.
 
-    python scripts/pfl_comparison.py                 # every built-in robot (about 3 minutes on 2 cores)
+    python scripts/pfl_comparison.py                 # every built-in robot (about 10 minutes on 2 cores)
     python scripts/pfl_comparison.py --robot ur3     # one robot
 
 Prints one Markdown table per robot (docs/paper-notes.md, "The PFL formula, like with like", holds them).
@@ -37,8 +37,10 @@ PRESETS = {"ur3": "paper-B", "ur3e": "ur3e-B", "ur5e": "ur5e-B", "ur10e": "ur10e
 REGIONS = ("hand", "lower_arm", "upper_arm", "chest", "thigh")
 MOUNTS = ("transient", "clamped")
 CASES = ("A", "B", "B-physical")
-#: Bisection on log T_f between these [s]; 10 halvings pin T_f (and so the safe speed) to 0.4 %.
-T_LOW, T_HIGH, HALVINGS = 0.25, 20.0, 10
+#: The motion's durations tried, slow to fast [s]; then 8 halvings of the bracketing step in log T_f pin
+#: the safe speed to 0.2 % or better.
+GRID = (16.0, 8.0, 5.0, 3.5, 2.5, 2.0, 1.6, 1.3, 1.1, 0.9, 0.75, 0.6, 0.5, 0.4, 0.32)
+HALVINGS = 8
 #: Each run lasts T_f plus this [s]: a link that lags its motor (case B) still arrives.
 SETTLE = 1.0
 
@@ -52,25 +54,37 @@ def peak(base: str, case: str, region: str, mount: str, t_final: float) -> tuple
 
 
 def safe_speed(item: tuple[str, str, str, str]) -> dict:
-    """Bisect T_f for peak = limit; the approach speed there [m/s] and the contact's masses."""
+    """The approach speed [m/s] at which the peak reaches the limit: T_f is stepped from slow to fast
+    over GRID until a run's peak passes the limit, then bisected (in log T_f) between that run and the
+    one before. Stepping, not bisecting the whole range: a very fast motion can miss the part (the
+    arm, torque-limited, leaves its path), so the peak is not monotone over the whole range."""
     base, case, region, mount = item
     r = iso.region(region)
     limit = r.transient_N if mount == "transient" else r.quasi_static_N
-    lo, hi = math.log(T_LOW), math.log(T_HIGH)  # short T_f: fast, over the limit; long: slow, within
-    f_fast, fast = peak(base, case, region, mount, T_LOW)
-    f_slow, part = peak(base, case, region, mount, T_HIGH)
-    if f_slow > limit or part["first_contact_time_s"] is None:
+    within, within_part = None, None
+    for t_final in GRID:
+        f, part = peak(base, case, region, mount, t_final)
+        if part["first_contact_time_s"] is None:
+            continue
+        if f > limit:
+            break
+        within, within_part = t_final, part
+    else:  # never over the limit: the fastest motion that touched is a lower bound
+        return {"item": item, "speed": math.inf, "reached": within_part and within_part["approach_speed_m_s"],
+                "limit": limit, "part": within_part or part}
+    if within is None:  # over the limit already at the slowest motion
         return {"item": item, "speed": None, "limit": limit, "part": part}
-    if f_fast <= limit:  # within the limit at the fastest motion tried: the fastest approach it reached
-        return {"item": item, "speed": math.inf, "reached": fast["approach_speed_m_s"], "limit": limit, "part": part}
+    lo, hi = math.log(t_final), math.log(within)  # lo: over the limit, hi: within
     for _ in range(HALVINGS):
         mid = 0.5 * (lo + hi)
         f, p = peak(base, case, region, mount, math.exp(mid))
-        if f > limit:
+        if p["first_contact_time_s"] is not None and f > limit:
             lo = mid
         else:
-            hi, part = mid, p
-    return {"item": item, "speed": part["approach_speed_m_s"], "limit": limit, "part": part}
+            hi = mid
+            if p["first_contact_time_s"] is not None:
+                within_part = p
+    return {"item": item, "speed": within_part["approach_speed_m_s"], "limit": limit, "part": within_part}
 
 
 def table(name: str, results: dict) -> str:
@@ -93,7 +107,7 @@ def table(name: str, results: dict) -> str:
                 v = results[(PRESETS[name], case, region, mount)]["speed"]
                 res = results[(PRESETS[name], case, region, mount)]
                 if v is None:
-                    sims.append("no contact" if res["part"]["first_contact_time_s"] is None else "none")
+                    sims.append("over at the slowest")
                 elif math.isinf(v):
                     sims.append(f"> {res['reached']:.3f} (fastest reached)" if res["reached"] is not None
                                 else "no contact at the fastest")
