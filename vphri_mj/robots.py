@@ -35,6 +35,12 @@ FLANGE_SITE = "attachment_site"
 
 _DEG = math.pi / 180.0
 
+UR_ACCEL_SOURCE = ("Universal_Robots_ROS2_Driver, ur_moveit_config/config/joint_limits.yaml: 5 rad/s^2 on every "
+                   "joint (UR: the robot has no joint acceleration limits of its own, only torque limits; these were "
+                   "'chosen conservatively' for time parameterisation)")
+#: The UR arms' joint acceleration limits [rad/s^2] (UR_ACCEL_SOURCE).
+UR_ACCEL = (5.0,) * 6
+
 
 def _deg(*values: float) -> tuple[float, ...]:
     return tuple(v * _DEG for v in values)
@@ -44,40 +50,46 @@ def _deg(*values: float) -> tuple[float, ...]:
 BUILTIN: dict[str, dict] = {
     "ur3": dict(
         description="Universal Robots UR3 (CB3), the paper's robot, in the paper's Table 1 frames",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), reach_m=0.500, payload_kg=3.0,
-        weight_kg=11.0,
+        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), accel_limit=UR_ACCEL, reach_m=0.500,
+        payload_kg=3.0, weight_kg=11.0,
         sources={"speed_limit": "Universal Robots, UR3 (CB3) datasheet: 180 deg/s base, shoulder, elbow; 360 deg/s "
                                 "wrists",
+                 "accel_limit": UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur3/README.md: UR3 (CB3) datasheet, 56, 56, 28, 12, 12, 12 Nm",
                  "reach_m": "UR3 (CB3) datasheet: 500 mm", "payload_kg": "UR3 (CB3) datasheet: 3 kg",
                  "weight_kg": "UR3 (CB3) datasheet: 11 kg",
                  "moving_mass_kg": "the model's link masses (models/ur3/README.md: UR's DH article)"}),
     "ur3e": dict(
         description="Universal Robots UR3e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), reach_m=0.500, payload_kg=3.0,
-        weight_kg=11.2,
+        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), accel_limit=UR_ACCEL, reach_m=0.500,
+        payload_kg=3.0, weight_kg=11.2,
         sources={"speed_limit": "models/ur3e/README.md: Universal_Robots_ROS2_Description config/ur3e/"
                                 "joint_limits.yaml",
+                 "accel_limit": UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur3e/README.md: the same joint_limits.yaml, 54, 54, 28, 9, 9, 9 Nm",
                  "reach_m": "UR3e datasheet: 500 mm", "payload_kg": "UR3e datasheet: 3 kg",
                  "weight_kg": "UR3e datasheet: 11.2 kg",
                  "moving_mass_kg": "the model's link masses (models/ur3e/README.md: UR's DH article)"}),
     "ur5e": dict(
         description="Universal Robots UR5e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 180, 180, 180), reach_m=0.850, payload_kg=5.0,
+        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 180, 180, 180), accel_limit=UR_ACCEL, reach_m=0.850,
+        payload_kg=5.0,
         weight_kg=20.6,
         sources={"speed_limit": "models/ur5e/README.md: Universal_Robots_ROS2_Description config/ur5e/"
                                 "joint_limits.yaml",
+                 "accel_limit": UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur5e/README.md: the same joint_limits.yaml, 150, 150, 150, 28, 28, 28 Nm",
                  "reach_m": "UR5e datasheet: 850 mm", "payload_kg": "UR5e datasheet: 5 kg",
                  "weight_kg": "UR5e datasheet: 20.6 kg",
                  "moving_mass_kg": "the model's link masses (models/ur5e/README.md: UR's DH article)"}),
     "ur10e": dict(
         description="Universal Robots UR10e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(120, 120, 180, 180, 180, 180), reach_m=1.300, payload_kg=12.5,
+        joints=UR_JOINTS, speed_limit=_deg(120, 120, 180, 180, 180, 180), accel_limit=UR_ACCEL, reach_m=1.300,
+        payload_kg=12.5,
         weight_kg=33.5,
         sources={"speed_limit": "models/ur10e/README.md: Universal_Robots_ROS2_Description config/ur10e/"
                                 "joint_limits.yaml",
+                 "accel_limit": UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur10e/README.md: the same joint_limits.yaml, 330, 330, 150, 54, 54, 54 Nm",
                  "reach_m": "UR10e datasheet: 1300 mm",
                  "payload_kg": "UR10e datasheet: 12.5 kg (10 kg in the datasheets before UR's 2022 payload update)",
@@ -85,10 +97,13 @@ BUILTIN: dict[str, dict] = {
                  "moving_mass_kg": "the model's link masses (models/ur10e/README.md: UR's DH article)"}),
     "panda": dict(
         description="Franka Emika Panda arm, 7 joints, without hand",
-        joints=PANDA_JOINTS, speed_limit=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61), reach_m=0.855,
+        joints=PANDA_JOINTS, speed_limit=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
+        accel_limit=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0), reach_m=0.855,
         payload_kg=3.0, weight_kg=18.0,
         sources={"speed_limit": "models/panda/README.md: Franka's documentation, 'Robot and interface "
                                 "specifications'",
+                 "accel_limit": "Franka's documentation, 'Robot and interface specifications' (limits in the "
+                                "joint space): 15, 7.5, 10, 12.5, 15, 20, 20 rad/s^2",
                  "torque_limit": "models/panda/README.md: the same, 87, 87, 87, 87, 12, 12, 12 Nm",
                  "reach_m": "Franka Emika Panda datasheet: 855 mm", "payload_kg": "Panda datasheet: 3 kg",
                  "weight_kg": "Panda datasheet: about 18 kg",
@@ -112,6 +127,7 @@ class Robot:
     joint_range: tuple[tuple[float, float] | None, ...]  # [rad]; None: an unlimited joint
     moving_mass_kg: float  # the masses of the bodies that move with the joints [kg]
     speed_limit: tuple[float, ...] | None = None  # rated joint speeds [rad/s]; None: unknown
+    accel_limit: tuple[float, ...] | None = None  # joint acceleration limits [rad/s^2]; None: unknown
     reach_m: float | None = None
     payload_kg: float | None = None
     weight_kg: float | None = None
@@ -288,17 +304,20 @@ def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = Non
                               f"{len(torque_limit)}")
         described["torque_limit"] = tuple(float(v) for v in torque_limit)
     if not builtin:  # a file's own rated speeds: a <numeric name="max_joint_speed"> with one value per joint
-        facts = {"speed_limit": _file_speeds(path, len(described["joints"]))}
+        facts = {"speed_limit": _file_speeds(path, len(described["joints"])),
+                 "accel_limit": _file_speeds(path, len(described["joints"]), "max_joint_acceleration")}
     return Robot(name=name, model=name if builtin else str(path), path=path, builtin=builtin,
                  description=facts.get("description", f"a user's MJCF: {path}"), flange_site=flange,
-                 speed_limit=facts.get("speed_limit"), reach_m=facts.get("reach_m"),
+                 speed_limit=facts.get("speed_limit"), accel_limit=facts.get("accel_limit"),
+                 reach_m=facts.get("reach_m"),
                  payload_kg=facts.get("payload_kg"), weight_kg=facts.get("weight_kg"),
                  sources=tuple(facts.get("sources", {}).items()), **described)
 
 
-def _file_speeds(path: Path, n: int) -> tuple[float, ...] | None:
+def _file_speeds(path: Path, n: int, name: str = "max_joint_speed") -> tuple[float, ...] | None:
+    """A file's per-joint <numeric name=NAME> (rated speeds [rad/s], or accelerations [rad/s^2])."""
     model = _compile(path)
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, "max_joint_speed")
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
     if i < 0 or model.numeric_size[i] != n:
         return None
     adr = model.numeric_adr[i]
@@ -352,7 +371,8 @@ def peak_load(r: Robot, trajectory, link_armature) -> np.ndarray:
     from .trajectory import PolynomialTrajectory
 
     model, data, qpos_idx, dof_idx = _model_at(r, link_armature)
-    traj = PolynomialTrajectory(trajectory.q0, trajectory.qf, trajectory.t_final, trajectory.order)
+    traj = trajectory if hasattr(trajectory, "evaluate") else PolynomialTrajectory(
+        trajectory.q0, trajectory.qf, trajectory.t_final, trajectory.order)  # a path (trajectory.path) or a config
     q, qd, qdd = (np.zeros(r.n) for _ in range(3))
     peak = np.zeros(r.n)
     for t in np.arange(0.0, trajectory.t_final + 1e-9, 0.001):
@@ -412,7 +432,9 @@ def derived(r: Robot, cfg, values: dict) -> dict:
             from .joint import case_armature
 
             link = case_armature(out["robot.armature"], True, out["robot.link_armature"])
-            peak = peak_load(r, cfg.trajectory, link)
+            from .trajectory import path
+
+            peak = peak_load(r, path(cfg), link)
             rule = paper_kmax(peak, r.torque_limit, cfg.detection.threshold, cfg.joint.d_low)
             out["joint.kmax"] = tuple(float(max(k, lo)) for k, lo in zip(rule["kmax"], out["joint.kmin"], strict=True))
     if out["joint.k"] is None:
