@@ -93,6 +93,25 @@ def trajectory(t, rate, t_final, q0, delta, c, c1, c2, q, qd, qdd):
 
 
 @jit
+def segment(t, starts):
+    """The segment a piecewise trajectory is in at time t: the last one that has started (0 before the first)."""
+    i = 0
+    for j in range(1, starts.shape[0]):
+        if starts[j] <= t:
+            i = j
+    return i
+
+
+@jit
+def piecewise(t, rate, starts, durations, q0, delta, c, c1, c2, q, qd, qdd):
+    """Desired state of a piecewise trajectory at time t: segment i (rows of q0 and delta) runs from
+    starts[i] for durations[i] and holds its end until the next one starts (a dwell). One segment
+    starting at 0 is ``trajectory`` exactly (t - 0.0 is t)."""
+    i = segment(t, starts)
+    trajectory(t - starts[i], rate, durations[i], q0[i], delta[i], c, c1, c2, q, qd, qdd)
+
+
+@jit
 def uniform_interp(x, x0, x1, values):
     """Linear interpolation of `values` sampled uniformly on [x0, x1]; clamped at the ends. O(1)."""
     m = values.shape[0] - 1

@@ -90,9 +90,9 @@ def build_components(plant: Plant, joint: VirtualJoint, inverse: InverseDynamics
                                plant.model.nv)
     else:
         prog = loop.Program(0, np.zeros((1, n)))
-        tr, det, c = cfg.trajectory, cfg.detection, cfg.controller
+        det, c = cfg.detection, cfg.controller
         resolution, trig = cfg.sensors.resolution, TRIGGERS[cfg.joint.trigger]
-        traj = trajectory.build(tr.q0, tr.qf, tr.t_final, tr.order, dt, det.reaction, det.release_hold)
+        traj = trajectory.build_for(cfg, dt)
         ctl = controller.build(joint, c.kp, c.kd, c.feedforward, limit, initial_deflection)
         rea = reactions.build(det.reaction, det.reflex_gain, det.admittance_gain, dt, n)
         est = estimators.build(det.estimator, det.observer_gain, dt, plant.dof_idx, joint.flexible, det.mapping, limit,

@@ -13,7 +13,11 @@ exact: t_i2 counts every step (Eq. 19); t_i1 counts only steps with fs = 1 (Eq. 
 T_f. The interpolation time is t_i2 while they agree and t_i1 once they differ. Whether a
 detection stops t_i1 for good, for a while, or never is the reaction's (codes.Reaction).
 
-The loop's component: ``build`` from the config, then per step ``desired`` (the reference at the
+A task (vphri_mj.task) is several such polynomials rest to rest, segment i from its start time
+for its duration, holding its end in between (a dwell); a joint-space scenario is one segment from
+0 s. The clocks below run on the whole piecewise time, so the freeze acts on the task's time.
+
+The loop's component: ``build_for`` from the config, then per step ``desired`` (the reference at the
 selector's time) and, once the detection is known, ``advance``. ``PolynomialTrajectory`` and
 ``TimeSelector`` are the same compiled code for use from Python (figures, tests).
 """
@@ -48,9 +52,11 @@ def time_scaling(order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 class Params(NamedTuple):
-    q0: np.ndarray  # start [rad]
-    delta: np.ndarray  # qf - q0 [rad]
-    t_final: float  # T_f [s]
+    starts: np.ndarray  # each segment's start on the interpolation time [s] (m,)
+    durations: np.ndarray  # each segment's duration [s] (m,)
+    q0: np.ndarray  # each segment's start [rad] (m, n)
+    delta: np.ndarray  # each segment's end minus its start [rad] (m, n)
+    t_final: float  # the end of the last segment [s]: T_f of a joint-space scenario
     c: np.ndarray  # s, s', s'' coefficients
     c1: np.ndarray
     c2: np.ndarray
@@ -70,13 +76,58 @@ class State(NamedTuple):
 
 def build(q0, qf, t_final: float, order: int, dt: float, reaction: str = "freeze",
           release_hold: float = 0.0) -> tuple[Params, State]:
-    c, c1, c2 = time_scaling(order)
+    """One joint-space segment q0 -> qf over [0, t_final] (the paper's motion)."""
     q0 = np.asarray(q0, dtype=float)
-    params = Params(q0=q0.copy(), delta=np.asarray(qf, dtype=float) - q0, t_final=float(t_final), c=c, c1=c1, c2=c2,
+    return build_segments([0.0], [t_final], [q0], [np.asarray(qf, dtype=float) - q0], order, dt, reaction,
+                          release_hold)
+
+
+def build_segments(starts, durations, q0, delta, order: int, dt: float, reaction: str = "freeze",
+                   release_hold: float = 0.0) -> tuple[Params, State]:
+    """Segments rest to rest: segment i from q0[i] to q0[i] + delta[i], from starts[i] for durations[i]."""
+    c, c1, c2 = time_scaling(order)
+    starts, durations = np.array(starts, dtype=float), np.array(durations, dtype=float)
+    q0, delta = np.array(q0, dtype=float, ndmin=2), np.array(delta, dtype=float, ndmin=2)
+    t_final = float(starts[-1] + durations[-1])
+    params = Params(starts=starts, durations=durations, q0=q0, delta=delta, t_final=t_final, c=c, c1=c1, c2=c2,
                     dt=float(dt), n_final=int(round(t_final / dt)), hold=int(round(release_hold / dt)),
                     reaction=int(REACTIONS[reaction]))
     one = lambda v: np.full(1, v, dtype=np.int64)  # noqa: E731
     return params, State(n1=one(0), n2=one(0), fs=one(1), latched=one(0), quiet=one(0))
+
+
+def build_for(cfg, dt: float) -> tuple[Params, State]:
+    """The trajectory component of a scenario: its segments (one for a joint-space scenario)."""
+    seg = segments(cfg)
+    det = cfg.detection
+    return build_segments(seg.starts, seg.durations, seg.q0, seg.delta, seg.order, dt, det.reaction,
+                          det.release_hold)
+
+
+class Segments(NamedTuple):
+    """A scenario's desired motion as rest-to-rest segments on the interpolation time."""
+
+    starts: np.ndarray  # [s] (m,)
+    durations: np.ndarray  # [s] (m,)
+    q0: np.ndarray  # [rad] (m, n)
+    delta: np.ndarray  # [rad] (m, n)
+    order: int
+
+    @property
+    def t_final(self) -> float:
+        return float(self.starts[-1] + self.durations[-1])
+
+
+def segments(cfg) -> Segments:
+    """The segments of a scenario: its task's (vphri_mj.task), else the one joint-space polynomial."""
+    if getattr(cfg, "task", None) is not None:
+        from .task import task_segments
+
+        return task_segments(cfg.task)
+    tr = cfg.trajectory
+    q0 = np.asarray(tr.q0, float)
+    return Segments(np.zeros(1), np.array([float(tr.t_final)]), q0[None, :], (np.asarray(tr.qf, float) - q0)[None, :],
+                    tr.order)
 
 
 @jit
@@ -92,7 +143,7 @@ def desired(p, s, t_i1, t_i2, t_interp, q_d, qd_d, qdd_d):
     """The desired state at the selector's time, and the clocks for the record. Returns (t_i, rate)."""
     t_i, rate = interpolation_time(p, s)
     t_i1[0], t_i2[0], t_interp[0] = s.n1[0] * p.dt, s.n2[0] * p.dt, t_i
-    K.trajectory(t_i, rate, p.t_final, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
+    K.piecewise(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
     return t_i, rate
 
 
@@ -174,12 +225,31 @@ class TimeSelector:
         advance(self.params, self.state, bool(detected))
 
 
+class PiecewiseTrajectory:
+    """A scenario's segments (``segments``) evaluated like PolynomialTrajectory (kernels.piecewise)."""
+
+    def __init__(self, seg: Segments):
+        self.seg = seg
+        self.t_final = seg.t_final
+        self.c, self.c1, self.c2 = time_scaling(seg.order)
+        self._q0, self._delta = np.ascontiguousarray(seg.q0), np.ascontiguousarray(seg.delta)
+
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, rate: float = 1.0) -> None:
+        K.piecewise(float(t), float(rate), self.seg.starts, self.seg.durations, self._q0, self._delta, self.c,
+                    self.c1, self.c2, q, qd, qdd)
+
+
+def path(cfg) -> PiecewiseTrajectory:
+    """The scenario's desired motion, unfrozen, for evaluation from Python."""
+    return PiecewiseTrajectory(segments(cfg))
+
+
 def reference(cfg, times) -> np.ndarray:
     """The scenario's desired joint positions [rad] at interpolation times `times` [s], the motion
-    unfrozen (no collision): shape (len(times), n). For figures and for placing things along the path."""
-    tr = cfg.trajectory
-    traj = PolynomialTrajectory(tr.q0, tr.qf, tr.t_final, tr.order)
-    n = len(tr.q0)
+    unfrozen (no collision): shape (len(times), n). For figures and for placing things along the path;
+    a task scenario's segments as the loop runs them."""
+    traj = path(cfg)
+    n = traj.seg.q0.shape[1]
     out = np.zeros((len(times), n))
     qd, qdd = np.zeros(n), np.zeros(n)
     for i, t in enumerate(np.asarray(times, float)):
