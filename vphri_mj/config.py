@@ -128,6 +128,58 @@ class TrajectoryConfig:
 
 
 @dataclass(frozen=True)
+class TaskConfig:
+    """A task: the flange through Cartesian waypoints from home, IK by mink, one polynomial per segment."""
+
+    home: tuple[float, ...]  # home configuration [rad], one angle per joint: the task starts (and ends) here
+    waypoints: tuple[tuple[float, float, float], ...]  # flange site positions in the world frame [m], in order
+    orientation: tuple[float, float, float, float] | None = None  # flange quaternion (w, x, y, z), world; unset: home's
+    speed_scale: float = 0.5  # fraction in (0, 1] of the robot's joint speed and acceleration limits [1]
+    dwell: float = 0.0  # rest at each waypoint [s]
+    order: int = 6  # polynomial order per segment, rest to rest: 5, 6 (the paper's) or 7
+    return_home: bool = True  # a last segment from the last waypoint back to home
+    joints: tuple[tuple[float, ...], ...] | None = None  # the IK's joint waypoints [rad]; unset: solved (mink)
+    durations: tuple[float, ...] | None = None  # segment durations [s]: derived (shortest within the scaled limits)
+
+    def __post_init__(self):
+        object.__setattr__(self, "home", _vec("task.home", self.home, bounds=JOINT_RANGE))
+        if isinstance(self.home, float):
+            raise ConfigError(f"task.home: expected one angle per joint [rad], got {self.home!r}")
+        if isinstance(self.waypoints, (str, bytes)) or not isinstance(self.waypoints, (list, tuple)) or \
+                not self.waypoints:
+            raise ConfigError(f"task.waypoints: expected a list of [x, y, z] positions [m], got {self.waypoints!r}")
+        object.__setattr__(self, "waypoints", tuple(_vec(f"task.waypoints[{i}]", w, 3)
+                                                    for i, w in enumerate(self.waypoints)))
+        if self.orientation is not None:
+            q = np.asarray(_vec("task.orientation", self.orientation, 4))
+            if abs(np.linalg.norm(q) - 1.0) > 1e-6:
+                raise ConfigError(f"task.orientation: a unit quaternion (w, x, y, z) is needed, got {q.tolist()} "
+                                  f"(norm {np.linalg.norm(q):.6g})")
+            object.__setattr__(self, "orientation", tuple(float(v) for v in q))
+        object.__setattr__(self, "speed_scale", _num("task.speed_scale", self.speed_scale, lo=0.0, lo_open=True,
+                                                     hi=1.0))
+        object.__setattr__(self, "dwell", _num("task.dwell", self.dwell, lo=0.0))
+        _choice("task.order", self.order, ORDERS)
+        if not isinstance(self.return_home, bool):
+            raise ConfigError(f"task.return_home: expected true or false, got {self.return_home!r}")
+        if self.joints is not None:
+            if isinstance(self.joints, (str, bytes)) or not isinstance(self.joints, (list, tuple)) or \
+                    not all(isinstance(q, (list, tuple)) for q in self.joints):
+                raise ConfigError(f"task.joints: expected a list of joint waypoints [rad], got {self.joints!r}")
+            object.__setattr__(self, "joints", tuple(_vec(f"task.joints[{i}]", list(q), bounds=JOINT_RANGE)
+                                                     for i, q in enumerate(self.joints)))
+        if self.durations is not None:
+            d = _vec("task.durations", self.durations, positive=True)
+            object.__setattr__(self, "durations", (d,) if isinstance(d, float) else d)
+
+    @property
+    def end(self) -> float:
+        """The task's end on the interpolation time [s] (resolved tasks only)."""
+        n = len(self.durations)
+        return float(sum(self.durations)) + self.dwell * (n - 1)
+
+
+@dataclass(frozen=True)
 class RobotConfig:
     """The robot (vphri robots), its joints, and the inertia of its motors and where it sits."""
 
@@ -295,11 +347,11 @@ class SensorConfig:
 class ScenarioConfig:
     """One collision scenario: robot, trajectory, wall, case, controller, estimator, sensors."""
 
-    trajectory: TrajectoryConfig
+    trajectory: TrajectoryConfig | None = None  # with a task: derived (q0 = home, t_final = the task's end)
     name: str = "scenario"  # letters, digits and -_. only: it names the default output directory
     description: str = ""
     case: str = "B"  # "A": rigid, FF + PD; "B": + the virtual joint; "B-physical": B, motor inertia left on the link
-    duration: float = 2.0  # simulated time [s]
+    duration: float | None = None  # simulated time [s]; unset: 2 s, or a task's end + task.SETTLE_S
     timestep: float = 0.001  # physics and control period [s]
     model: str = "scene"  # the robot's model, as robot.model (kept for older files; "scene" is the UR3)
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -308,13 +360,17 @@ class ScenarioConfig:
     wall: WallConfig = field(default_factory=WallConfig)
     detection: DetectionConfig = field(default_factory=DetectionConfig)
     sensors: SensorConfig = field(default_factory=SensorConfig)
+    task: TaskConfig | None = None  # Cartesian waypoints instead of [trajectory] (vphri_mj.task)
 
     def __post_init__(self):
         _choice("case", self.case, CASES)
-        object.__setattr__(self, "duration", _num("duration", self.duration, lo=0.0, lo_open=True, hi=600.0))
+        if self.duration is not None:
+            object.__setattr__(self, "duration", _num("duration", self.duration, lo=0.0, lo_open=True, hi=600.0))
         object.__setattr__(self, "timestep", _num("timestep", self.timestep, lo=0.0, lo_open=True, hi=0.01))
-        if self.duration < self.timestep:
-            raise ConfigError(f"duration: must be at least one timestep ({self.timestep} s), got {self.duration}")
+        if self.task is None and self.trajectory is None:
+            raise ConfigError("missing table [trajectory] (needs at least q0 and qf) or [task] (home and waypoints)")
+        if self.task is not None and not isinstance(self.task, TaskConfig):
+            raise ConfigError(f"task: expected a TaskConfig, got {self.task!r}")
         from .outputs import safe_name
 
         safe_name("name", self.name)  # it names the default output directory: a name, never a path
@@ -324,6 +380,12 @@ class ScenarioConfig:
             raise ConfigError(f"model: expected a bundled model name or an MJCF file path (no control "
                               f"characters), got {self.model!r}")
         self._resolve_robot()
+        if self.duration is None:
+            from .task import SETTLE_S
+
+            object.__setattr__(self, "duration", 2.0 if self.task is None else round(self.task.end + SETTLE_S, 6))
+        if self.duration < self.timestep:
+            raise ConfigError(f"duration: must be at least one timestep ({self.timestep} s), got {self.duration}")
 
     def _resolve_robot(self) -> None:
         """Choose the robot (robot.model; the top-level `model` of older files names it too), check every
@@ -348,6 +410,13 @@ class ScenarioConfig:
                 raise ConfigError(f"{where}: {who} has {n} joints; expected {n} numbers, got {len(value)}")
             return tuple(value)
 
+        if self.task is not None:  # IK and segment times; the trajectory summarises them for the rest of the code
+            from .task import joint_path, resolve
+
+            task = resolve(self.task, r)
+            object.__setattr__(self, "task", task)
+            object.__setattr__(self, "trajectory", TrajectoryConfig(q0=task.home, qf=tuple(joint_path(task)[-1]),
+                                                                    t_final=task.end, order=task.order))
         tr = self.trajectory
         q0, qf = fit("trajectory.q0", tr.q0), fit("trajectory.qf", tr.qf)
         for where, q in (("trajectory.q0", q0), ("trajectory.qf", qf)):
@@ -411,6 +480,7 @@ __all__ = [
     "RobotConfig",
     "ScenarioConfig",
     "SensorConfig",
+    "TaskConfig",
     "TrajectoryConfig",
     "WallConfig",
 ]

@@ -21,7 +21,7 @@ from .assets import DEFAULT_ROBOT
 from .outputs import atomic_write
 from .result import Result
 from .stiffness import D_HIGH, D_LOW
-from .trajectory import PolynomialTrajectory
+from .trajectory import reference
 
 #: The paper's Fig. 11 values [N].
 PAPER = {"A": {"peak": 76.0, "final": 8.0}, "B": {"peak": 26.0, "final": 2.0}}
@@ -98,13 +98,9 @@ def fig6_trajectory(results: dict[str, Result], path) -> Path:
     any_r = next(iter(results.values()))
     tr = any_r.config.trajectory
     n = len(tr.q0)  # the robot's joints (6 on the UR arms, 7 on the Panda)
-    moving = [j for j in range(n) if tr.qf[j] != tr.q0[j]] or [0]
-    plan = PolynomialTrajectory(tr.q0, tr.qf, tr.t_final, tr.order)
     t = any_r.t
-    planned = np.empty((t.size, n))
-    qd, qdd = np.zeros(n), np.zeros(n)
-    for k, tk in enumerate(t):
-        plan.evaluate(min(tk, tr.t_final), planned[k], qd, qdd)
+    planned = reference(any_r.config, np.minimum(t, tr.t_final))  # a task's segments, or the one polynomial
+    moving = [j for j in range(n) if np.ptp(planned[:, j]) > 0] or [0]
     fig, axes = new_figure((8, 2.4 * len(moving) + 0.9), len(moving), 1, sharex=True, squeeze=False)
     for ax, j in zip(axes[:, 0], moving, strict=True):
         ax.plot(t, planned[:, j], color=palette.CONTACT, lw=2.5, label="planned q_d (t_i2)")

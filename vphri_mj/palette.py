@@ -31,8 +31,13 @@ CASES = {
 #: colour per robot would only make case B look different from robot to robot.
 ROBOT_PRESETS = tuple(f"{robot}-{case}" for robot in ("ur3e", "ur5e", "ur10e", "panda")
                       for case in ("A", "B", "B-physical"))
+#: The pick-and-place task of each robot in cases A and B (scripts/design_pick_place.py): cases too,
+#: compared with each other on one robot, so they take their case's colour for the same reason.
+TASK_PRESETS = tuple(f"{robot}-pick-place-{case}" for robot in ("ur3", "ur3e", "ur5e", "ur10e", "panda")
+                     for case in ("A", "B"))
 CASE_PRESETS = {"paper-A": "A", "paper-B": "B", "paper-B-physical": "B-physical",
-                **{name: name.split("-", 1)[1] for name in ROBOT_PRESETS}}
+                **{name: name.split("-", 1)[1] for name in ROBOT_PRESETS},
+                **{name: name.rsplit("-", 1)[1] for name in TASK_PRESETS}}
 
 #: Every other preset `vphri presets` lists.
 VARIANTS = {

@@ -30,6 +30,7 @@ SECTIONS: dict[str, type] = {
     "wall": C.WallConfig,
     "detection": C.DetectionConfig,
     "sensors": C.SensorConfig,
+    "task": C.TaskConfig,
 }
 TOP_LEVEL = ("name", "description", "case", "duration", "timestep", "model")
 #: Fields that exist only in Python (not in files).
@@ -171,6 +172,12 @@ def _closest(key: str, valid) -> str:
 def _check_type(where: str, value: Any, annotation: Any) -> Any:
     """Check a TOML value against a field annotation (as a string from `from __future__ import annotations`)."""
     ann = annotation if isinstance(annotation, str) else str(annotation)
+    if ann.startswith("tuple[tuple"):  # a list of lists of numbers (task.waypoints, task.joints)
+        number = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
+        if not isinstance(value, list) or not value or not all(
+                isinstance(row, (list, tuple)) and all(number(v) for v in row) for row in value):
+            raise ConfigError(f"{where}: expected a list of lists of numbers, got {value!r}")
+        return tuple(tuple(float(v) for v in row) for row in value)
     if ann.startswith("tuple[str"):
         if not isinstance(value, list) or not value or not all(isinstance(v, str) and v for v in value):
             raise ConfigError(f"{where}: expected a list of names, got {value!r}")
@@ -212,9 +219,12 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
     kwargs: dict[str, Any] = {}
     for key in TOP_LEVEL:
         if key in doc:
-            kwargs[key] = _check_type(key, doc[key], top_fields[key].type)
-    if "trajectory" not in doc:
-        raise ConfigError("missing table [trajectory] (needs at least q0 and qf)")
+            kwargs[key] = _check_type(key, doc[key], top_fields[key].type.replace(" | None", ""))
+    if "trajectory" not in doc and "task" not in doc:
+        raise ConfigError("missing table [trajectory] (needs at least q0 and qf) or [task] (home and waypoints)")
+    if "trajectory" in doc and "task" in doc:
+        raise ConfigError("[trajectory] and [task] both given: a scenario moves by one of them (a task's trajectory "
+                          "is derived from it); delete one")
     for section, cls in SECTIONS.items():
         if section not in doc:
             continue
@@ -234,6 +244,11 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
             for req in ("q0", "qf"):
                 if req not in values:
                     raise ConfigError(f"trajectory.{req}: missing (one angle per joint of the robot [rad])")
+        if section == "task":
+            for req, what in (("home", "one angle per joint of the robot [rad]"),
+                              ("waypoints", "a list of flange positions [x, y, z] in the world frame [m]")):
+                if req not in values:
+                    raise ConfigError(f"task.{req}: missing ({what})")
         try:
             kwargs[section] = cls(**values)
         except TypeError as exc:  # pragma: no cover - guarded by the key checks above
@@ -293,6 +308,8 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
         lines.append(f"{key} = {_toml_value(getattr(cfg, key))}" + (f"  # {comments[key]}" if key in comments else ""))
     for section, cls in SECTIONS.items():
         obj = getattr(cfg, section)
+        if obj is None or (section == "trajectory" and cfg.task is not None):
+            continue  # no task; or a task's trajectory, derived from it
         comments = _field_comments(cls)
         lines += ["", f"[{section}]"]
         doc = inspect.getdoc(cls)
@@ -310,11 +327,22 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
 
 
 def flatten(cfg: C.ScenarioConfig) -> dict[str, Any]:
-    """Dotted keys -> values, as `vphri preset` prints them (for sweeps and tables)."""
+    """Dotted keys -> values, as `vphri preset` prints them (for sweeps and tables). A task scenario
+    leaves out what its task derives (trajectory.*, task.durations, and the duration when it is the
+    default), so that a sweep over task.speed_scale derives them again."""
     out: dict[str, Any] = {k: getattr(cfg, k) for k in TOP_LEVEL}
+    if cfg.task is not None:
+        from .task import SETTLE_S
+
+        if cfg.duration == round(cfg.task.end + SETTLE_S, 6):
+            del out["duration"]
     for section in SECTIONS:
         obj = getattr(cfg, section)
+        if obj is None or (section == "trajectory" and cfg.task is not None):
+            continue
         for f in dataclasses.fields(obj):
+            if (section, f.name) == ("task", "durations"):
+                continue
             if (section, f.name) not in PYTHON_ONLY:
                 out[f"{section}.{f.name}"] = getattr(obj, f.name)
     return out
