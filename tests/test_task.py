@@ -252,3 +252,39 @@ def test_every_pick_place_preset_runs_detects_and_freezes(name):
     s = vphri_mj.simulate(cfg).summary()
     assert s["first_contact_time_s"] is not None and s["detection_time_s"] is not None
     assert s["frozen_at_s"] is not None and s["frozen_at_s"] < cfg.task.end  # frozen within the task
+
+
+def test_a_users_mjcf_with_other_joints_and_its_own_limits(tmp_path):
+    """A file's robot: its <numeric> speed and acceleration limits time the task, and a joint of the
+    scene that is not the robot's (a slider) is held by the IK, not used to reach the waypoints."""
+    import shutil
+
+    from vphri_mj.assets import model_path
+    from vphri_mj.robots import UR_JOINTS
+
+    shutil.copy(model_path("ur3").parent / "ur3.xml", tmp_path / "ur3.xml")
+    (tmp_path / "scene.xml").write_text("""<mujoco model="ur3 and a slider">
+  <include file="ur3.xml"/>
+  <custom>
+    <numeric name="max_joint_speed" data="3 3 3 6 6 6"/>
+    <numeric name="max_joint_acceleration" data="4 4 4 4 4 4"/>
+  </custom>
+  <worldbody>
+    <body name="cart" pos="1 0 0"><joint name="slider" type="slide" axis="1 0 0"/>
+      <geom type="box" size="0.05 0.05 0.05" mass="1"/></body>
+  </worldbody>
+</mujoco>""")
+    home = (1.2, -1.2, 1.4, -1.7708, -1.5708, 0.0)
+    wps = ((0.085, -0.3896, 0.2547), (0.3939, -0.062, 0.2547))
+    cfg = C.ScenarioConfig(task=C.TaskConfig(home=home, waypoints=wps, return_home=False),
+                           robot=C.RobotConfig(model=str(tmp_path / "scene.xml"), joints=UR_JOINTS,
+                                               flange_site="attachment_site"), wall=C.WallConfig(enabled=False))
+    r = robot(cfg.robot.model, UR_JOINTS, "attachment_site")
+    assert r.accel_limit == (4.0,) * 6
+    for q, p in zip(cfg.task.joints, wps, strict=True):
+        assert np.linalg.norm(task.Kinematics(r).flange(q)[0] - np.array(p)) < task.POSITION_TOL / 100
+    rows = np.array([home, *cfg.task.joints])
+    expected = task.min_durations(rows, np.array([3, 3, 3, 6, 6, 6.0]), np.full(6, 4.0), 0.5, 6)
+    assert np.allclose(cfg.task.durations, expected, rtol=1e-15, atol=0)
+    with pytest.raises(ConfigError, match="task: the robot has no flange site"):  # a file's robot names none
+        dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, flange_site=None))

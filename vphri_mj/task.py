@@ -118,8 +118,10 @@ def _solve_ik(r, home, waypoints, orientation) -> tuple[np.ndarray, np.ndarray]:
     posture = mink.PostureTask(model, cost=POSTURE_COST)
     tasks = [frame, posture]
     others = [j for j in range(model.njnt) if j not in set(kin.joint_ids.tolist())]
-    if others:  # joints of the scene that are not the robot's stay where they are
-        tasks.append(mink.DofFreezingTask(model, dof_indices=[int(model.jnt_dofadr[j]) for j in others]))
+    width = {int(mujoco.mjtJoint.mjJNT_FREE): 6, int(mujoco.mjtJoint.mjJNT_BALL): 3}
+    frozen = [int(model.jnt_dofadr[j]) + d for j in others for d in range(width.get(int(model.jnt_type[j]), 1))]
+    # joints of the scene that are not the robot's (a gripper's fingers) are held exactly (an equality constraint)
+    constraints = [mink.DofFreezingTask(model, dof_indices=frozen)] if frozen else None
     limits = [mink.ConfigurationLimit(model)]
     target_quat = np.zeros(4)
     mujoco.mju_mat2Quat(target_quat, target_rot.reshape(-1))
@@ -140,7 +142,7 @@ def _solve_ik(r, home, waypoints, orientation) -> tuple[np.ndarray, np.ndarray]:
                 # the posture task steers the first steps (a redundant arm's null space near the seed), then
                 # the frame task alone converges (the posture's pull would otherwise bias the solution)
                 active = tasks if it < POSTURE_ITER else [t for t in tasks if t is not posture]
-                vel = mink.solve_ik(conf, active, 1.0, "daqp", damping=1e-9, limits=limits)
+                vel = mink.solve_ik(conf, active, 1.0, "daqp", damping=1e-9, limits=limits, constraints=constraints)
                 conf.integrate_inplace(vel, 1.0)
         qi = conf.q[kin.qpos_idx].copy()
         pos, rot = kin.flange(qi)
