@@ -213,7 +213,7 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: tuple[float, fl
     head = ("case A: rigid joints, feedforward + PD on the joints" if case == "A" else
             "case B: feedforward + PD on the virtual rotor, the Eq. 11 virtual joint") + ", the Eq. 16-19 time freeze."
     lines = [
-        f"# A pick-and-place cycle on the {r.description}, {head}",
+        *(f"# {line}" for line in textwrap.wrap(f"A pick-and-place cycle on the {r.description}, {head}", 100)),
         "# A hand (ISO/TS 15066 hand region, clamped) stands across the transfer from pick to place.",
         "# Written by scripts/design_pick_place.py --write (do not edit by hand: change the script and rerun);",
         "# docs/paper-notes.md, \"Tasks\".",
