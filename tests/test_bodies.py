@@ -138,24 +138,28 @@ def flange_body_at(cfg: ScenarioConfig, t: float, body: str) -> np.ndarray:
 
 
 def test_several_body_parts_each_with_its_own_record():
-    """A transient hand on the path and a clamped lower arm further along it; no reaction, so the arm
-    meets both. Each part has its own force record and verdict (its region's limits); the aggregate
-    force is their sum; the worst is the part furthest over (or nearest to) its limits."""
-    base = hand_scenario("A", "transient", damping=20.0)
-    later = flange_body_at(base, 1.6, "wrist_1_link")
+    """Two halves of the hand-sized box, one above the other where the wall's face was: a clamped hand
+    (upper) and a transient lower arm (lower). The wrist meets both at once. Each part has its own
+    force record and verdict (its own region's limits); the aggregate force is their sum at every
+    step; the worst is the part furthest over (or nearest to) its limits; the clamped part never
+    moves, the transient one is pushed away."""
+    base = hand_scenario("A", "clamped", damping=20.0)
     doc = unflatten(flatten(base))
-    doc["detection"]["reaction"] = "none"
-    doc["body"] = [{"name": "forearm", "body_region": "lower_arm", "pos": later.round(4).tolist(),
-                    "size": [0.05, 0.05, 0.05], "damping": 20.0}]
+    centre = np.asarray(doc["wall"]["pos"])
+    half = [0.09, 0.02, 0.0225]
+    doc["wall"].update(pos=(centre + [0, 0, half[2]]).round(4).tolist(), size=half)
+    doc["body"] = [{"name": "forearm", "body_region": "lower_arm", "mount": "transient", "damping": 20.0,
+                    "pos": (centre - [0, 0, half[2]]).round(4).tolist(), "size": half, "euler": doc["wall"]["euler"]}]
     cfg = scenario_from_dict(doc)
     assert [n for n, _ in cfg.body_parts] == ["wall", "forearm"]
     r = vphri_mj.simulate(cfg)
+    both = (r["wall_force_norm"] > 0) & (r["forearm_force_norm"] > 0)
+    assert both.sum() > 50  # touched at once for 50 steps or more (measured: 225)
     np.testing.assert_allclose(r["wall_force"] + r["forearm_force"], r["contact_force"], atol=1e-9)
     s = r.summary()
     hand, arm = part(s, "wall"), part(s, "forearm")
-    assert hand["first_contact_time_s"] < arm["first_contact_time_s"] < 1.6
-    assert arm["mount"] == "clamped" and arm["iso_transient_limit_N"] == iso.region("lower_arm").transient_N
-    assert hand["iso_transient_limit_N"] == iso.region("hand").transient_N
+    assert arm["mount"] == "transient" and arm["iso_transient_limit_N"] == iso.region("lower_arm").transient_N
+    assert hand["mount"] == "clamped" and hand["iso_transient_limit_N"] == iso.region("hand").transient_N
     for p in (hand, arm):
         assert p["peak_contact_force_N"] == pytest.approx(r[f"{p['name']}_force_norm"].max())
         assert p["peak_over_transient_limit"] == pytest.approx(p["peak_contact_force_N"] / p["iso_transient_limit_N"])
@@ -165,8 +169,7 @@ def test_several_body_parts_each_with_its_own_record():
     worst = part(s, s["worst_body_part"])
     assert s["peak_over_transient_limit"] == worst["peak_over_transient_limit"]
     assert s["body_region"] == worst["body_region"]
-    # The forearm is clamped: it never moves; the hand is pushed away.
-    assert arm["max_displacement_m"] == 0.0 and hand["max_displacement_m"] > 0.01
+    assert hand["max_displacement_m"] == 0.0 and arm["max_displacement_m"] > 0.005
 
 
 def test_body_tables_load_check_and_round_trip(tmp_path):
