@@ -3,6 +3,7 @@ highest-safe-speed rule on hand-made rows, a tiny map end to end (local and Dask
 files), the figure's layout, and the same sweep on a second robot through --base."""
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -347,11 +348,13 @@ def test_the_built_in_risk_map_on_another_robot_by_base(tmp_path, capsys):
     from vphri_mj.cli import main
 
     sweep = load_sweep("risk-map")
-    plan = validate(with_base(sweep, "ur5e-B"))
-    assert len(plan) == len(validate(sweep))
-    ur3 = {tuple(p["wall.pos"]) for _, p, _ in validate(sweep)}
-    ur5e = {tuple(p["wall.pos"]) for _, p, cfg in plan}
-    assert {cfg.robot.model for _, _, cfg in plan} == {"ur5e"} and not ur3 & ur5e  # its own path
+    other = with_base(sweep, "ur5e-pick-place-B")  # every axis, task.speed_scale too, exists there
+    assert other.axes == sweep.axes and other.base == "ur5e-pick-place-B"
+    # The positions alone (the grid axis; the other axes only multiply them), on each robot's own path.
+    ur3, ur5e = (validate(dataclasses.replace(s, axes=s.axes[:1])) for s in (sweep, other))
+    assert len(ur3) == len(ur5e) == 6 * 3 * 2
+    assert {cfg.robot.model for _, _, cfg in ur5e} == {"ur5e"}
+    assert not {tuple(p["wall.pos"]) for _, p, _ in ur3} & {tuple(p["wall.pos"]) for _, p, _ in ur5e}
     # The CLI on a tiny file: --base is recorded, resumes, and another base is refused in its directory.
     path = tmp_path / "tiny.toml"
     path.write_text('name = "tiny"\nbase = "paper-B"\n[[axis]]\nkey = "wall.pos"\n'
@@ -368,3 +371,35 @@ def test_the_built_in_risk_map_on_another_robot_by_base(tmp_path, capsys):
     assert "another sweep's results" in capsys.readouterr().err
     assert main(["sweep", str(path), "--base", "no-such-robot", "--out", str(tmp_path / "other")]) == 2
     assert "--base: unknown" in capsys.readouterr().err and not (tmp_path / "other").exists()
+
+
+# --- a task base: the pick and place, its speed scaling as the speed axis -----------------------------
+
+
+def test_a_task_base_with_its_speed_scale_axis(tmp_path):
+    from vphri_mj.task import flange_path
+
+    doc = {"name": "tiny-task", "base": "ur3-pick-place-B",
+           "axis": [{"key": "wall.pos", "grid": {"along": [0.0, 0.45]}}, {"key": "case", "values": ["A"]},
+                    {"key": "task.speed_scale", "values": [0.3, 0.5]}]}
+    sweep = sweep_from_dict(doc)
+    plan = validate(sweep)
+    assert [p["task.speed_scale"] for _, p, _ in plan] == [0.3, 0.5, 0.3, 0.5]
+    assert plan[0][2].duration > plan[1][2].duration  # a slower task is retimed, its run lasts longer
+    # On the task's own flange path, sampled here 10 times finer than the grid (0.4 mm apart on its 1.6 m):
+    # the start at home's flange (to the grid's 1 um rounding), the other within half a sample of a sample.
+    _, path = flange_path(plan[0][2], 4001)
+    spacing = float(np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    np.testing.assert_allclose(plan[0][1]["wall.pos"], path[0], atol=1e-6)
+    assert np.min(np.linalg.norm(path - plan[2][1]["wall.pos"], axis=1)) <= spacing / 2 + 1e-6
+    run_sweep(sweep, tmp_path / "out", workers=2, log=lambda *_: None)
+    start, mid = _read(tmp_path / "out" / "risk_map.csv")
+    assert start["status"] == "failed" and "starts inside" in start["note"]  # at home, the flange is in it
+    assert mid["status"] == "ok" and mid["speed_scales_tried"] == "0.3 0.5"
+    assert mid["verdict_speed_scale"] == "0.5"  # the preset's own speed scaling
+    runs = [r for r in _read(tmp_path / "out" / "results.csv") if r["wall.pos.along"] == "0.45"]
+    safe = [r["peak_within_transient_limit"] == "True" and r["final_within_quasi_static_limit"] == "True"
+            for r in runs]
+    expected = risk_map.highest_safe(list(zip([0.3, 0.5], safe, strict=True)))[0]
+    assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
+    assert float(mid["peak_contact_force_N"]) == float(runs[1]["peak_contact_force_N"])
