@@ -150,6 +150,9 @@ def test_base_refusals():
     assert with_base(sweep_from_dict(doc), "ur5e-B").base == "ur5e-B"
     with pytest.raises(ConfigError, match="--base: unknown preset 'ur5-B'"):
         with_base(sweep_from_dict(doc), "ur5-B")
+    # The built-in map's speed axis is the task's: a joint-space base has none, and is told what to choose.
+    with pytest.raises(ConfigError, match="sets 'task.speed_scale', which this base does not have .*pick-place"):
+        with_base(load_sweep("risk-map"), "ur5e-B")
 
 
 @pytest.mark.parametrize("grid, match", [

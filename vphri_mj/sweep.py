@@ -203,8 +203,14 @@ def with_base(sweep: SweepConfig, spec: str) -> SweepConfig:
     for n, ax in enumerate(sweep.axes, 1):
         for k in ax.keys if not ax.grid else (GRID_KEY,):
             if k not in known:
-                raise ConfigError(f"--base {spec}: axis {n} of sweep {sweep.name!r} sets "
-                                  f"{unknown_name('scenario key', k, known)} of this base")
+                import difflib
+
+                close = difflib.get_close_matches(k, known, n=1)
+                hint = (" (a scenario without a [task] has no task keys: choose a task base, e.g. a "
+                        "<robot>-pick-place-B preset)" if k.startswith("task.") else
+                        f" (did you mean {close[0]!r}?)" if close else "")
+                raise ConfigError(f"--base {spec}: axis {n} of sweep {sweep.name!r} sets {k!r}, which this base "
+                                  f"does not have{hint}")
     description = f"{sweep.description} (base {spec}, given by --base)".strip()
     return dataclasses.replace(sweep, base=resolved, base_spec=spec, description=description)
 
