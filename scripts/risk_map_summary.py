@@ -25,10 +25,11 @@ def main() -> None:
     args = ap.parse_args()
     with open(Path(args.directory) / "risk_map.csv", newline="") as f:
         entries = list(csv.DictReader(f))
-    by = defaultdict(dict)  # (base, region) -> {position: {case: entry}}
+    by = defaultdict(dict)  # (base, region (mount)) -> {position: {case: entry}}
     for e in entries:
         pos = (e["along_fraction"], e["across_m"], e["up_m"])
-        by[(e["base"], e["body_region"])].setdefault(pos, {})[e["case"]] = e
+        region = e["body_region"] + (f" ({e['mount']})" if e.get("mount") else "")
+        by[(e["base"], region)].setdefault(pos, {})[e["case"]] = e
     print("| base | region | positions (failed in some case) | case | safe at some speed | safe at own speed | "
           "nothing safe | non-monotone | median highest safe |")
     print("|---|---|---|---|---|---|---|---|---|")

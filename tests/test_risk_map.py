@@ -406,3 +406,19 @@ def test_a_task_base_with_its_speed_scale_axis(tmp_path):
     expected = risk_map.highest_safe(list(zip([0.3, 0.5], safe, strict=True)))[0]
     assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
     assert float(mid["peak_contact_force_N"]) == float(runs[1]["peak_contact_force_N"])
+
+
+def test_a_mount_axis_keeps_the_mounts_apart():
+    """With wall.mount as an axis, the same position, region and case is two entries, one per mount,
+    each judged on its own runs (a clamped hand unsafe where the free one is safe)."""
+    doc = {**TABLE_DOC, "axis": [TABLE_DOC["axis"][0], {"key": "wall.mount", "values": ["transient", "clamped"]},
+                                 {"key": "case", "values": ["A"]}, TABLE_DOC["axis"][2]]}
+    sweep = sweep_from_dict(doc)
+    rows = []
+    for mount, peaks in (("transient", (60, 80, 100, 120)), ("clamped", (200, 260, 300, 340))):
+        for t, peak in zip((4.0, 2.0, 1.3333333333, 1.0), peaks, strict=True):
+            rows.append({**_row(f"{len(rows):05d}", 0.5, "A", t, peak, 10), "wall.mount": mount})
+    entries = risk_map.table(sweep, rows)
+    assert [(e["mount"], e["highest_safe_speed_scale"]) for e in entries] == [("transient", 2.0), ("clamped", 1.0)]
+    head, *lines = list(csv.reader(risk_map.csv_text(entries).splitlines()))
+    assert [dict(zip(head, line, strict=True))["mount"] for line in lines] == ["transient", "clamped"]

@@ -257,7 +257,7 @@ def speed_scale(row: dict, key: str | None, reference_t_final: dict[str, float])
 
 #: risk_map.csv's columns, units in their names as the sweep tables have them.
 CSV_COLUMNS = ("base", "robot", "along_fraction", "across_m", "up_m", "x_m", "y_m", "z_m", "yaw_rad", "body_region",
-               "case", "iso_transient_limit_N", "iso_quasi_static_limit_N", "verdict_speed_scale",
+               "mount", "case", "iso_transient_limit_N", "iso_quasi_static_limit_N", "verdict_speed_scale",
                "peak_contact_force_N", "final_contact_force_N", "peak_over_transient_limit",
                "peak_within_transient_limit", "final_within_quasi_static_limit", "max_peak_over_transient_limit",
                "speed_scales_tried", "highest_safe_speed_scale", "non_monotone", "status", "note")
@@ -284,18 +284,19 @@ def table(sweep, rows: list[dict]) -> list[dict]:
         label = r.get("base", "")
         # Without an axis over them, the base's own region and case (a failed run's row has no summary).
         region = r.get("wall.body_region") or cfgs[label].wall.body_region
+        mount = r.get("wall.mount") or cfgs[label].wall.mount
         case = r.get("case") or cfgs[label].case
-        g = (label, *(r.get(c, "") for c in COLUMNS), region, case)
+        g = (label, *(r.get(c, "") for c in COLUMNS), region, mount, case)
         groups.setdefault(g, []).append(r)
     out = []
-    for (base, along, across, up, region, case), runs in groups.items():
+    for (base, along, across, up, region, mount, case), runs in groups.items():
         first = runs[0]
         pos, euler = _vec(first.get("wall.pos")), _vec(first.get("wall.euler"))
         scales = [speed_scale(r, key, ref) for r in runs]
         ok = [(s, r) for s, r in zip(scales, runs, strict=True) if r.get("status") == "ok"]
         entry = {"base": base or single, "robot": robots.get(base), "along_fraction": _num(along),
                  "across_m": _num(across), "up_m": _num(up), "x_m": pos[0], "y_m": pos[1], "z_m": pos[2],
-                 "yaw_rad": euler[2], "body_region": region, "case": case,
+                 "yaw_rad": euler[2], "body_region": region, "mount": mount, "case": case,
                  "speed_scales_tried": " ".join(f"{s:g}" for s in sorted(scales))}
         if not ok:
             entry.update(status="failed", note=first.get("error", ""), highest_safe_speed_scale=None,
@@ -423,10 +424,11 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
     from . import palette
     from .figures import new_figure
 
-    regions = list(dict.fromkeys(e["body_region"] for e in entries))
+    parts = list(dict.fromkeys((e["body_region"], e.get("mount", "clamped")) for e in entries))
+    mounts = {m for _, m in parts}
     cases = [c for c in CASE_ORDER if any(e["case"] == c for e in entries)]
     cases += sorted({e["case"] for e in entries} - set(cases))
-    nrow, ncol = 2 * len(regions), len(cases)
+    nrow, ncol = 2 * len(parts), len(cases)
     fig, axes = new_figure((4.1 * ncol + 1.6, 3.3 * nrow + 1.2), nrow, ncol, squeeze=False)
     norm = Normalize(vmin=0.0, vmax=vmax)
     p3 = Path3(path_xyz)
@@ -441,9 +443,12 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
     views = (("top view", lambda e: (e["x_m"], e["y_m"]), span_top),
              ("side view (developed)", lambda e: (e["along_fraction"] * p3.length, e["z_m"]), span_side))
     scatter = None
-    for i, region in enumerate(regions):
+    for i, (region_name, mount) in enumerate(parts):
+        # A map with both mounts says which each row is; with one, the region alone (the title is short).
+        region = f"{region_name}, {mount}" if len(mounts) > 1 else region_name
         for j, case in enumerate(cases):
-            sub = [e for e in entries if e["body_region"] == region and e["case"] == case]
+            sub = [e for e in entries if e["body_region"] == region_name and e.get("mount", "clamped") == mount
+                   and e["case"] == case]
             top, side = axes[2 * i, j], axes[2 * i + 1, j]
             top.plot(path_xyz[:, 0], path_xyz[:, 1], color=palette.CONTACT, lw=1.5)
             top.plot(*path_xyz[0, :2], marker="s", color=palette.CONTACT, ms=6, ls="none")

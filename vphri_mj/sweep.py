@@ -115,7 +115,7 @@ METRICS = ("peak_contact_force_N", "final_contact_force_N", "impact_peak_force_N
            "impact_normal_speed_m_s", "impact_effective_mass_kg", "impact_closed_form_peak_N",
            "wall_stiffness_N_per_m", "body_region", "iso_transient_limit_N", "iso_quasi_static_limit_N",
            "peak_within_transient_limit", "final_within_quasi_static_limit", "peak_over_transient_limit",
-           "free_motion_margin", "saturated_fraction")
+           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part")
 
 
 @dataclasses.dataclass(frozen=True)
