@@ -320,6 +320,7 @@ def _read(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     distributed = pytest.importorskip("distributed")
     sweep = sweep_from_dict(TINY)
@@ -347,6 +348,7 @@ def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
         assert (tmp_path / "dask" / name).read_text() == (tmp_path / "local" / name).read_text()
 
 
+@pytest.mark.slow
 def test_the_built_in_risk_map_on_another_robot_by_base(tmp_path, capsys):
     from vphri_mj.cli import main
 
@@ -379,6 +381,7 @@ def test_the_built_in_risk_map_on_another_robot_by_base(tmp_path, capsys):
 # --- a task base: the pick and place, its speed scaling as the speed axis -----------------------------
 
 
+@pytest.mark.slow
 def test_a_task_base_with_its_speed_scale_axis(tmp_path):
     from vphri_mj.task import flange_path
 

@@ -162,6 +162,7 @@ def test_the_freeze_stops_the_task_time():
     assert np.array_equal(q_d[k + 1:], np.broadcast_to(q_d[k + 1], q_d[k + 1:].shape))
 
 
+@pytest.mark.slow
 def test_an_unreachable_waypoint_is_refused_by_name(ur3):
     wps = list(ur3.task.waypoints)
     wps[3] = (1.5, 0.2, 0.3)  # 1.5 m from the base: three times the UR3's reach
