@@ -12,16 +12,17 @@ bodies of the MuJoCo model, built on the scene's MjSpec before it is compiled:
   joint has stiffness m_H (2 pi f_h)^2 and damping 2 zeta m_H (2 pi f_h) (``hold_frequency`` f_h,
   default 1 Hz, and ``hold_damping_ratio`` zeta, default 1: critically damped), and gravity
   compensation (the rest of the body carries its weight). Why 1 Hz: the holding must not take part
-  in the contact, whose duration pi sqrt(mu / k) is 4-60 ms for the regions of Annex A (a contact
-  frequency of 8-125 Hz); over a quarter of the contact the spring's force stays below a few per
-  mille of the tissue's (docs/paper-notes.md, "Transient body parts"), so during the contact the part
-  is the free mass of the standard's two-body model, and after it the part returns to its pose in
-  about a second rather than drifting away.
+  in the contact, whose half period pi sqrt(mu / k) is 8-45 ms on the UR3 (11-60 Hz); the hold is
+  3.2e-4 (hand) to 6e-2 (chest) of the tissue's stiffness and the part moves millimetres during
+  the contact (docs/paper-notes.md, "Body parts"), so there the part is the free mass of the
+  standard's two-body model, and after it the part returns to its pose in about a second rather than
+  drifting away.
 
 The part's body is named "wall" for the [wall] section (the scene's own body, so scene files and
-their contact sensor keep working) and ``body_<name>`` for a [[body]] table. Their geoms never enter
-MuJoCo's constraint solver with the Eq. 13 law (contype = conaffinity = 0); the loop's wall code
-(wall.py) computes the contact with MuJoCo's collision engine.
+their contact sensor keep working) and ``body_<name>`` for a [[body]] table. With the Eq. 13 law the
+arm's contact with them never enters MuJoCo's constraint solver (no arm geom shares their collision
+bit, PART_BIT); the loop's wall code (wall.py) computes it with MuJoCo's collision engine. The parts
+do collide with each other through the solver: a part pushed into another stops there.
 """
 
 from __future__ import annotations
