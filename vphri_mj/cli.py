@@ -323,8 +323,12 @@ def _cmd_frame(args) -> int:
 
         cfg = load_scenario(args.scenario)
         model, data, _ = scenario_model(cfg)  # the start pose q0, the wall where the scenario puts it
-        what = f"scenario {cfg.name!r} at its start (t = 0, q0), wall at {tuple(cfg.wall.pos)} m" + (
-            "" if cfg.wall.enabled else " (disabled: not shown)")
+        if cfg.bodies:
+            parts = ", ".join(f"{name} ({p.body_region}, {p.mount}) at {tuple(p.pos)} m" for name, p in cfg.body_parts)
+            what = f"scenario {cfg.name!r} at its start (t = 0, q0), body parts: {parts}"
+        else:
+            what = f"scenario {cfg.name!r} at its start (t = 0, q0), wall at {tuple(cfg.wall.pos)} m" + (
+                "" if cfg.wall.enabled else " (disabled: not shown)")
     else:
         from .assets import load_model
 
