@@ -120,6 +120,13 @@ def interrupt(cmd: list[str], out: Path, delay: float, reference: list[list[str]
         # of the interpreter's exit, after Python gave SIGINT its default action back: the kernel ended
         # the process by SIGINT (the shell reports 130). The table is checked below.
         assert ("complete" in stdout or "interrupted" in stdout), stdout
+    elif proc.returncode == 0 and not stderr and "; complete" in stdout:
+        # The same race one step earlier: the command had returned 0 and printed "complete", and the
+        # SIGINT came when no more Python code was to run, with Python's own handler still in place: the
+        # signal is only flagged for a handler that never runs again, and the exit status is the 0 the
+        # command returned (seen once in a fresh clone: 36 runs in 3.3 s, SIGINT at 4.0 s). The sweep
+        # is complete; the table is checked below.
+        pass
     else:
         assert proc.returncode == 130, f"SIGINT after {delay} s: exit code {proc.returncode}\n{stderr}\n{stdout}"
         assert "Traceback" not in stderr, stderr
