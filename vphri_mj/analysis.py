@@ -126,20 +126,20 @@ def contact_at(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray,
     return out
 
 
-def impact_estimate(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, parts, rec) -> dict:
-    """Two models of the impact at the recording's first contact (of any body part; `parts` is the
-    scenario's ((name, config), ...)): the closed form v sqrt(Ks mu) and the damped model on mu
-    (contact_at), as the summary's impact_* keys. For a clamped part mu is m_R, the arm's effective
-    mass (the single wall's model before body parts could move)."""
-    firsts = [(k, name, part) for name, part in parts if (k := _first_contact(rec, name)) is not None]
-    if not firsts:
+def impact_estimate(parts: list[dict]) -> dict:
+    """The two impact models at the recording's first contact, of whichever body part was touched first,
+    as the summary's impact_* keys, from that part's entry (body_parts: contact_at): the closed form v
+    sqrt(Ks mu) and the damped model on mu. For a clamped part mu is m_R, the arm's effective mass (the
+    single wall's model before body parts could move)."""
+    touched = [e for e in parts if e["first_contact_time_s"] is not None]
+    if not touched:
         return {}
-    k, name, part = min(firsts, key=lambda x: x[0])
-    c = contact_at(model, qpos_idx, dof_idx, name, part, rec, k)
-    out = {"impact_normal_speed_m_s": c["approach_speed_m_s"], "impact_effective_mass_kg": c["robot_effective_mass_kg"],
-           "impact_body": c["arm_body"], "impact_body_part": name,
-           "impact_closed_form_peak_N": c["approach_speed_m_s"] * float(np.sqrt(part.ks * c["reduced_mass_kg"]))}
-    out.update({k2: v for k2, v in c.items() if k2.startswith("impact_")})
+    e = min(touched, key=lambda e: e["first_contact_time_s"])
+    out = {"impact_normal_speed_m_s": e["approach_speed_m_s"], "impact_effective_mass_kg": e["robot_effective_mass_kg"],
+           "impact_body": e["arm_body"], "impact_body_part": e["name"],
+           "impact_closed_form_peak_N": e["approach_speed_m_s"] * float(np.sqrt(e["stiffness_N_per_m"]
+                                                                                * e["reduced_mass_kg"]))}
+    out.update({k: v for k, v in e.items() if k.startswith("impact_") and k != "impact_peak_force_N"})
     return out
 
 

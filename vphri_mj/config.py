@@ -174,9 +174,10 @@ class TaskConfig:
 
     @property
     def end(self) -> float:
-        """The task's end on the interpolation time [s] (resolved tasks only)."""
-        n = len(self.durations)
-        return float(sum(self.durations)) + self.dwell * (n - 1)
+        """The task's end on the interpolation time [s] (resolved tasks only): its last segment's end."""
+        from .task import task_segments
+
+        return task_segments(self).t_final
 
 
 @dataclass(frozen=True)

@@ -112,6 +112,9 @@ def _width(width: int | None, n: int) -> int:
 
 
 PART_WIDTH = sum(w for _, w, _ in PART_COLUMNS)
+#: Where each of PART_COLUMNS starts in a part's row of Signals.parts (the loop's wall code writes them).
+PART_FORCE, PART_FORCE_NORM, PART_PENETRATION, PART_POSITION, PART_POINT, PART_NORMAL, PART_BODY = (
+    int(sum(w for _, w, _ in PART_COLUMNS[:i])) for i in range(len(PART_COLUMNS)))
 
 
 def new_signals(n: int, parts: int = 1) -> Signals:
@@ -126,8 +129,8 @@ def new_signals(n: int, parts: int = 1) -> Signals:
         c += size
     views["contact_body"][0] = -1.0
     views["parts"] = frame[fixed:].reshape(parts, PART_WIDTH)
-    views["parts"][:, 14] = -1.0
-    views["parts"][:, 8:11] = np.nan
+    views["parts"][:, PART_BODY] = -1.0
+    views["parts"][:, PART_POINT:PART_POINT + 3] = np.nan
     return Signals(frame=frame, **{name: np.zeros(n) for name in SCRATCH}, **views)
 
 

@@ -109,10 +109,9 @@ class Result:
         from .analysis import worst
 
         # The ISO/TS 15066 verdict: of the one body part, or of the worst of several (named).
-        bad = worst(self.parts)
-        if bad is None or len(self.parts) == 1:
-            region = bad["body_region"] if bad else cfg.wall.body_region
-            out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], region))
+        bad = worst(self.parts)  # one part's own record is the aggregate's (tests/test_bodies.py)
+        if bad is None:
+            out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], cfg.wall.body_region))
         else:
             out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
         out["worst_body_part"] = bad["name"] if bad else None

@@ -100,24 +100,14 @@ def grid_points(grid: dict[str, tuple[float, ...]]) -> tuple[tuple[float, float,
 
 
 def flange_path(cfg, n: int = PATH_SAMPLES) -> np.ndarray:
-    """The flange's world positions [m] (n, 3) along the scenario's unfrozen task, start to end."""
-    try:
-        from . import task as task_module  # the Cartesian tasks (issue 14), where present
-    except ImportError:
-        task_module = None
-    if task_module is not None and hasattr(task_module, "flange_path"):
-        _, pos = task_module.flange_path(cfg, n)
-        return np.asarray(pos, float)
-    from .settling import flange_positions
-    from .simulation import scenario_model
-    from .trajectory import reference
+    """The flange's world positions [m] (n, 3) along the scenario's unfrozen motion, start to end
+    (task.flange_path)."""
+    from .task import flange_path as task_flange_path
 
     if cfg.robot.flange_site is None:
         raise ConfigError("the risk map's grid follows the flange: robot.flange_site is unset for this robot file "
                           "(name the site at the flange)")
-    model, _, qpos_idx = scenario_model(cfg)
-    times = np.linspace(0.0, cfg.trajectory.t_final, n)
-    return flange_positions(model, qpos_idx, reference(cfg, times), cfg.robot.flange_site)
+    return np.asarray(task_flange_path(cfg, n)[1], float)
 
 
 class Path3:

@@ -359,24 +359,27 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
         doc = inspect.getdoc(cls)
         if doc:
             lines.insert(len(lines) - 1, f"# {doc.splitlines()[0]}")
-        for f in dataclasses.fields(cls):
-            if (section, f.name) in PYTHON_ONLY:
-                continue
-            value = getattr(obj, f.name)
-            if value is None:
-                lines.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
-                continue
-            lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
+        lines += _field_lines(obj, comments, skip={n for sec, n in PYTHON_ONLY if sec == section})
     comments = _field_comments(C.WallConfig) | _field_comments(C.BodyConfig)
     for body in cfg.bodies:
         lines += ["", f"[[{BODY}]]  # {body.name}: {inspect.getdoc(C.BodyConfig).splitlines()[0]}"]
-        for f in dataclasses.fields(C.BodyConfig):
-            value = getattr(body, f.name)
-            if value is None:
-                lines.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
-                continue
-            lines.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
+        lines += _field_lines(body, comments)
     return "\n".join(lines) + "\n"
+
+
+def _field_lines(obj, comments: dict[str, str], skip: set[str] = frozenset()) -> list[str]:
+    """A table's `key = value  # comment` lines, one per field of the dataclass `obj` (an unset one as a
+    commented-out line)."""
+    out = []
+    for f in dataclasses.fields(obj):
+        if f.name in skip:
+            continue
+        value = getattr(obj, f.name)
+        if value is None:
+            out.append(f"# {f.name} = ...  # {comments.get(f.name, '')}")
+        else:
+            out.append(f"{f.name} = {_toml_value(value)}" + (f"  # {comments[f.name]}" if f.name in comments else ""))
+    return out
 
 
 def flatten(cfg: C.ScenarioConfig) -> dict[str, Any]:

@@ -263,12 +263,12 @@ class Scenario:
             raise
         from .result import FINAL_WINDOW, IMPACT_WINDOW
 
-        m, qi, di, parts = self.plant.model, self.plant.qpos_idx, self.plant.dof_idx, self.cfg.body_parts
-        extra = analysis.impact_estimate(m, qi, di, parts, rec)
+        m, qi, di = self.plant.model, self.plant.qpos_idx, self.plant.dof_idx
+        parts = analysis.body_parts(m, qi, di, self.cfg.body_parts, rec, FINAL_WINDOW, IMPACT_WINDOW)
+        extra = analysis.impact_estimate(parts)
         extra.update(analysis.retreat(m, qi, rec))
         return Result(self.cfg, rec, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
-                      torque_limit=self.plant.torque_limit.copy(), impact=extra,
-                      parts=analysis.body_parts(m, qi, di, parts, rec, FINAL_WINDOW, IMPACT_WINDOW))
+                      torque_limit=self.plant.torque_limit.copy(), impact=extra, parts=parts)
 
 
 def simulate(cfg: ScenarioConfig, progress: Callable[[int], None] | None = None, check: bool = True,

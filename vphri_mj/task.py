@@ -84,6 +84,12 @@ class Kinematics:
         return self.data.site_xpos[self.site].copy(), self.data.site_xmat[self.site].reshape(3, 3).copy()
 
 
+@functools.lru_cache(maxsize=16)
+def kinematics(r) -> Kinematics:
+    """The robot's Kinematics, built once per robot and process (the model is read from its file)."""
+    return Kinematics(r)
+
+
 def orientation_error(rot, target) -> float:
     """The angle of rot^T target [rad]."""
     c = (np.trace(rot.T @ target) - 1.0) / 2.0
@@ -105,7 +111,7 @@ def solve_ik(r, home, waypoints, orientation=None) -> tuple[np.ndarray, np.ndarr
 def _solve_ik(r, home, waypoints, orientation) -> tuple[np.ndarray, np.ndarray]:
     import mink
 
-    kin = Kinematics(r)
+    kin = kinematics(r)
     model = kin.model
     home = np.asarray(home, float)
     _, rot_home = kin.flange(home)
@@ -167,7 +173,7 @@ def check_range(r, q, where: str) -> None:
 
 def residuals(r, joints, waypoints, target_rot) -> np.ndarray:
     """(m, 2) position [m] and orientation [rad] residuals of joint waypoints, by forward kinematics."""
-    kin = Kinematics(r)
+    kin = kinematics(r)
     out = []
     for q, p in zip(joints, waypoints, strict=True):
         pos, rot = kin.flange(q)
@@ -238,7 +244,7 @@ def resolve(task, r):
     if len(task.home) != r.n:
         raise ConfigError(f"task.home: the {r.name} has {r.n} joints; expected {r.n} numbers, got {len(task.home)}")
     check_range(r, task.home, "task.home")
-    kin = Kinematics(r)
+    kin = kinematics(r)
     target_rot = kin.flange(np.asarray(task.home))[1] if task.orientation is None else _rot(task.orientation)
     if task.joints is None:
         joints, _ = solve_ik(r, task.home, task.waypoints, task.orientation)
@@ -259,7 +265,7 @@ def resolve(task, r):
                                   f"task.waypoints[{i}] (tolerances {POSITION_TOL * 1e3:g} mm, "
                                   f"{ORIENTATION_TOL * 1e3:g} mrad); delete task.joints to have them solved")
     speed, accel = limits(r)
-    rows = [task.home, *joints] + ([task.home] if task.return_home else [])
+    rows = joint_path(dataclasses.replace(task, joints=joints))
     shortest = tuple(float(v) for v in min_durations(rows, speed, accel, task.speed_scale, task.order))
     if task.durations is not None and tuple(task.durations) != shortest:
         given = tuple(task.durations)
@@ -276,12 +282,12 @@ def flange_path(cfg, n: int = 500) -> tuple[np.ndarray, np.ndarray]:
     """(times [s] (n,), flange positions [m] (n, 3)) of the scenario's desired motion, unfrozen, from 0 to
     its end (a task's, or T_f), by forward kinematics of trajectory.reference."""
     from .robots import robot
+    from .settling import flange_positions
     from .trajectory import reference, segments
 
     if not isinstance(n, int) or isinstance(n, bool) or n < 2:
         raise ConfigError(f"flange_path: n must be a whole number >= 2, got {n!r}")
     r = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site, cfg.robot.torque_limit)
-    kin = Kinematics(r)
+    kin = kinematics(r)
     times = np.linspace(0.0, segments(cfg).t_final, n)
-    q = reference(cfg, times)
-    return times, np.array([kin.flange(qi)[0] for qi in q])
+    return times, flange_positions(kin.model, kin.qpos_idx, reference(cfg, times), r.flange_site)

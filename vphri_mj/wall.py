@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from . import kernels as K
+from . import recorder as R
 from .bodies import part_dofs, place, place_all
 from .codes import CONTACT_MODELS, Contact
 from .config import WALL_NAME, WallConfig
@@ -239,8 +240,8 @@ class State(NamedTuple):
 def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, normal, jtf, force_norm,
          penetration, n_contacts, contact_body, parts):
     """Eq. 13 at each body part's deepest arm point; J^T F into qfrc_applied (Eq. 12), and -J_H^T F on a
-    transient part. `parts` (nb, recorder.PART_WIDTH): each part's recorder.PART_COLUMNS (force 0:3, |force| 3,
-    depth 4, centre 5:8, point 8:11, normal 11:14, arm body 14); the others
+    transient part. `parts` (nb, recorder.PART_WIDTH): each part's recorder.PART_COLUMNS (at the
+    recorder's PART_* offsets); the others
     are the sum of the forces and the deepest contact."""
     for r in range(3):
         force[r] = 0.0
@@ -269,14 +270,14 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
         pg = p.part_geom[b]
         for r in range(3):
             s.center[r] = geom_xpos[pg, r]
-            parts[b, 5 + r] = geom_xpos[pg, r]
-            parts[b, r] = 0.0
+            parts[b, R.PART_POSITION + r] = geom_xpos[pg, r]
+            parts[b, R.PART_FORCE + r] = 0.0
         for r in range(9):
             s.rot[r] = geom_xmat[pg, r]
-        parts[b, 3], parts[b, 4], parts[b, 14] = 0.0, 0.0, -1.0
+        parts[b, R.PART_FORCE_NORM], parts[b, R.PART_PENETRATION], parts[b, R.PART_BODY] = 0.0, 0.0, -1.0
         for r in range(3):
-            parts[b, 8 + r] = np.nan
-            parts[b, 11 + r] = 0.0
+            parts[b, R.PART_POINT + r] = np.nan
+            parts[b, R.PART_NORMAL + r] = 0.0
         own = 0.0
         if p.transient[b]:
             for r in range(3):
@@ -331,15 +332,15 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
         f = max(p.ks[b] * deepest + p.damping[b] * v_pen, 0.0)
         # J^T F (Eq. 12) on the arm; with a transient part jacp holds J_arm - J_H: -J_H^T F on the part.
         for r in range(3):
-            parts[b, r] = f * s.pnormal[r]
-            force[r] += parts[b, r]
-        f0, f1, f2 = parts[b, 0], parts[b, 1], parts[b, 2]
+            parts[b, R.PART_FORCE + r] = f * s.pnormal[r]
+            force[r] += parts[b, R.PART_FORCE + r]
+        f0, f1, f2 = parts[b, R.PART_FORCE], parts[b, R.PART_FORCE + 1], parts[b, R.PART_FORCE + 2]
         for j in range(s.qfrc.shape[0]):
             s.qfrc[j] += s.jacp[0, j] * f0 + s.jacp[1, j] * f1 + s.jacp[2, j] * f2
-        parts[b, 3], parts[b, 4], parts[b, 14] = f, deepest, body
+        parts[b, R.PART_FORCE_NORM], parts[b, R.PART_PENETRATION], parts[b, R.PART_BODY] = f, deepest, body
         for r in range(3):
-            parts[b, 8 + r] = s.ppoint[r]
-            parts[b, 11 + r] = s.pnormal[r]
+            parts[b, R.PART_POINT + r] = s.ppoint[r]
+            parts[b, R.PART_NORMAL + r] = s.pnormal[r]
         touched += 1
         total = f
         if deepest > penetration[0]:
@@ -377,11 +378,12 @@ def native(p, sensordata, qfrc_constraint, geom_xpos, force, point, normal, jtf,
     for i in range(p.dof_idx.shape[0]):
         jtf[i] = qfrc_constraint[p.dof_idx[i]] if found > 0 else 0.0
     for r in range(3):
-        parts[0, r] = force[r]
-        parts[0, 5 + r] = geom_xpos[p.part_geom[0], r]
-        parts[0, 8 + r] = point[r]
-        parts[0, 11 + r] = normal[r]
-    parts[0, 3], parts[0, 4], parts[0, 14] = force_norm[0], penetration[0], -1.0
+        parts[0, R.PART_FORCE + r] = force[r]
+        parts[0, R.PART_POSITION + r] = geom_xpos[p.part_geom[0], r]
+        parts[0, R.PART_POINT + r] = point[r]
+        parts[0, R.PART_NORMAL + r] = normal[r]
+    parts[0, R.PART_FORCE_NORM], parts[0, R.PART_PENETRATION], parts[0, R.PART_BODY] = (
+        force_norm[0], penetration[0], -1.0)
 
 
 @jit
