@@ -99,7 +99,7 @@ def test_a_run_beyond_the_rated_joint_speed_is_flagged(tmp_path, capsys):
     out = tmp_path / "o"
     assert cli.main(["run", "paper-B", "--out", str(out), "--force", "--set", "wall.damping=1e5",
                      "--set", "duration=1.2"]) == 0
-    assert "joint speed beyond the robot's rating" in capsys.readouterr().err
+    assert "no verdict: invalid run (joint speed: " in capsys.readouterr().err
     import json
 
     s = json.loads((out / "summary.json").read_text())

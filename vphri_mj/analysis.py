@@ -13,6 +13,7 @@ import math
 import mujoco
 import numpy as np
 
+from . import episodes
 from .wall import effective_mass
 
 
@@ -177,17 +178,21 @@ def body_parts(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray,
             entry.update({"impact_peak_force_N": None, "approach_speed_m_s": None, "robot_effective_mass_kg": None,
                           "reduced_mass_kg": None, "closed_form_peak_N": None})
         entry.update(iso.verdict(entry["peak_contact_force_N"], entry["final_contact_force_N"], part.body_region))
+        eps = episodes.episodes(t, force, rec[f"{name}_penetration"], part.body_region, dt) if dt > 0 else []
+        entry["episodes"] = eps
+        entry["governing_episode"] = episodes.governing(eps)
+        entry["limit_ratio"] = max((e["ratio"] for e in eps), default=0.0)
+        entry["within_limits"] = all(e["within"] for e in eps)
         out.append(entry)
     return out
 
 
 def worst(parts: list[dict]) -> dict | None:
-    """The body part nearest to (or furthest over) its ISO limits: the largest of peak / transient limit
-    and final / quasi-static limit."""
+    """The body part nearest to (or furthest over) its ISO limits: the largest ratio of an episode's force
+    to the limit it is judged by (episodes.py), the final force against the quasi-static limit as well."""
     if not parts:
         return None
-    return max(parts, key=lambda e: max(e["peak_over_transient_limit"],
-                                        e["final_contact_force_N"] / e["iso_quasi_static_limit_N"]))
+    return max(parts, key=lambda e: max(e["limit_ratio"], e["final_contact_force_N"] / e["iso_quasi_static_limit_N"]))
 
 
 def hold_stiffness(part) -> float | None:

@@ -101,7 +101,7 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         keys = ("peak_joint_speed_rad_s", "free_motion_margin")
     else:
         keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "max_penetration_m",
-                "impact_peak_force_N", "peak_within_transient_limit", "final_within_quasi_static_limit")
+                "impact_peak_force_N")
     for k in keys:
         print(f"  {k:32s} {_fmt_value(s.get(k))}")
     if s.get("first_contact_time_s") is not None:
@@ -109,15 +109,21 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         print(f"  {'detection_time_s':32s} " + ("no detection (the trajectory never froze)" if t_det is None
                                                 else _fmt_value(t_det)))
     parts = s.get("body_parts") or []
-    if len(parts) > 1 or any(p["mount"] != "clamped" for p in parts):
-        for p in parts:
-            within = "within" if p["peak_within_transient_limit"] and p["final_within_quasi_static_limit"] else "OVER"
-            print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): peak "
-                  f"{_fmt_value(p['peak_contact_force_N'])} N (closed form {_fmt_value(p['closed_form_peak_N'])} N), "
-                  "final "
-                  f"{_fmt_value(p['final_contact_force_N'])} N: {within} its ISO/TS 15066 limits")
-        if len(parts) > 1:
-            print(f"  {'worst_body_part':32s} {_fmt_value(s.get('worst_body_part'))}")
+    for p in parts:
+        if not p["episodes"] and len(parts) == 1:
+            continue
+        within = {True: "within", False: "OVER", None: "no verdict"}[p["within_limits"]]
+        print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): {len(p['episodes'])} contact(s), "
+              f"impact peak {_fmt_value(p['impact_peak_force_N'])} N (closed form "
+              f"{_fmt_value(p['closed_form_peak_N'])} N), peak {_fmt_value(p['peak_contact_force_N'])} N, final "
+              f"{_fmt_value(p['final_contact_force_N'])} N: {within}")
+        for i, e in enumerate(p["episodes"]):
+            judged = "" if e["within"] is None else "within" if e["within"] else "OVER"
+            print(f"    contact {i + 1}: {e['start_s']:.3f}-{e['end_s']:.3f} s, {e['kind']}, peak "
+                  f"{e['peak_force_N']:.4g} N against {e['limit_N']:.4g} N"
+                  + (f" (first 0.5 s: {e['transient_peak_N']:.4g} N against {e['transient_limit_N']:.4g} N)"
+                     if e["kind"] == "quasi-static" else "") + (f": {judged}" if judged else ""))
+    print(f"  {'verdict':32s} {s['verdict']}")
     print(f"wrote {out}/ ({files})")
 
 
@@ -160,9 +166,8 @@ def _cmd_run(args) -> int:
               "run.json, failure.json)", file=sys.stderr)
         return 3
     s = result.summary()
-    if s["joint_speed_exceeded"]:
-        print(f"vphri: warning: joint speed beyond the robot's rating on {', '.join(s['joint_speed_exceeded'])} "
-              f"(peak {s['peak_speed_over_rated']:.2f}x rated): no real arm produces this run", file=sys.stderr)
+    if not s["valid"]:
+        print(f"vphri: warning: {s['verdict']}", file=sys.stderr)
     print_run_summary(cfg, s, out, "timeseries.csv, summary.json, scenario.toml, run.json"
                       + (", video.mp4" if args.video else ""))
     return 0

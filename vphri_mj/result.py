@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -9,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import iso, limits, settling
+from . import episodes, iso, limits, settling, validity
 from .config import ScenarioConfig
 from .outputs import atomic_write, atomic_write_text
 from .recording import Recording
@@ -35,12 +36,51 @@ def _clean(x):
     return x
 
 
+#: The verdict keys a run without a verdict has as None (top level and per body part).
+VERDICT_KEYS = ("peak_within_transient_limit", "final_within_quasi_static_limit", "within_limits")
+
+
+def verdict(check: dict, bad: dict | None) -> dict:
+    """The run's verdict: its validity (validity.check), whether every contact episode of every body part
+    stayed within its limit (``within_limits``), and the governing episode in words (``verdict``)."""
+    out = dict(check)
+    if not check["valid"]:
+        out.update(within_limits=None, governing_episode=None,
+                   verdict="no verdict: invalid run (" + "; ".join(check["invalid_reasons"]) + ")")
+        return out
+    i = None if bad is None else bad["governing_episode"]
+    if i is None:
+        out.update(within_limits=True, governing_episode=None,
+                   verdict="no body part in the scene" if bad is None else "within the limits: no contact")
+        return out
+    within = bool(bad["within_limits"] and bad["final_contact_force_N"] <= bad["iso_quasi_static_limit_N"])
+    out.update(within_limits=within, governing_episode={"body_part": bad["name"], "index": i},
+               verdict=("within the limits; closest: " if within else "OVER the limits: ")
+               + episodes.describe(bad["name"], bad["episodes"], i))
+    return out
+
+
+def withhold(summary: dict) -> None:
+    """An invalid run's verdict keys set to None, top level, per body part and per episode (never safe or
+    unsafe)."""
+    for k in VERDICT_KEYS:
+        summary[k] = None
+    for p in summary.get("body_parts") or []:
+        for k in VERDICT_KEYS:
+            p[k] = None
+        for e in p.get("episodes") or []:
+            e["within"] = e["transient_within"] = None
+
+
 class Result:
     """The recorded time series of a run (``result["q"]``) and its metrics (``summary()``)."""
 
     def __init__(self, cfg: ScenarioConfig, recording: Recording, spring_capacity: np.ndarray,
-                 torque_limit: np.ndarray, impact: dict | None = None, parts: list[dict] | None = None):
+                 torque_limit: np.ndarray, impact: dict | None = None, parts: list[dict] | None = None,
+                 failure: str | None = None):
         self.config = cfg
+        #: The SimulationError's message of a run that diverged (its recording stops there): an invalid run.
+        self.failure = failure
         self.recording = recording
         self.spring_capacity = spring_capacity
         self.torque_limit = torque_limit
@@ -115,16 +155,25 @@ class Result:
         else:
             out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
         out["worst_body_part"] = bad["name"] if bad else None
-        out["body_parts"] = self.parts
+        out["body_parts"] = copy.deepcopy(self.parts)  # withhold() may change them: the Result's stay as made
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         out.update(settling.metrics(cfg, rec))
         from .robots import robot
 
         arm = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site)  # its rated speeds (the UR3's: config)
-        out.update(limits.joint_speed_check(rec["qd"], rec.joint_names, arm.speed_limit))
+        speed = limits.joint_speed_check(rec["qd"], rec.joint_names, arm.speed_limit)
+        out.update(speed)
+        out.update(verdict(validity.check(cfg, rec, self.parts, speed, self.failure), bad))
+        if not out["valid"]:  # no verdict from a run no real arm and body can produce
+            withhold(out)
         out["forced"] = bool(self.provenance.get("forced", False))
         out["checks_overridden"] = list(self.provenance.get("checks_overridden", []))
         return _clean(out)
+
+    @property
+    def valid(self) -> bool:
+        """Whether a real arm and body could produce this run (vphri_mj.validity): only then a verdict."""
+        return bool(self.summary()["valid"])
 
     def save(self, directory: str | os.PathLike) -> Path:
         """Write into `directory`, each file atomically: timeseries.csv (units in the header),

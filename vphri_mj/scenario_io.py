@@ -31,6 +31,7 @@ SECTIONS: dict[str, type] = {
     "detection": C.DetectionConfig,
     "sensors": C.SensorConfig,
     "task": C.TaskConfig,
+    "validity": C.ValidityConfig,
 }
 TOP_LEVEL = ("name", "description", "case", "duration", "timestep", "model")
 #: The array of tables of more body parts ([[body]], each a BodyConfig); dotted keys `body.<name>.<key>`.

@@ -259,7 +259,8 @@ class Scenario:
             rec = self.execute(progress)
         except SimulationError as exc:  # the recording up to the failure, as a Result to save
             exc.result = Result(self.cfg, exc.recording, spring_capacity=self.joint.law.torque_capacity(self.plant.n),
-                                torque_limit=self.plant.torque_limit.copy())  # type: ignore[attr-defined]
+                                torque_limit=self.plant.torque_limit.copy(),
+                                failure=str(exc))  # type: ignore[attr-defined]
             raise
         from .result import FINAL_WINDOW, IMPACT_WINDOW
 

@@ -115,7 +115,8 @@ METRICS = ("peak_contact_force_N", "final_contact_force_N", "impact_peak_force_N
            "impact_normal_speed_m_s", "impact_effective_mass_kg", "impact_closed_form_peak_N",
            "wall_stiffness_N_per_m", "body_region", "iso_transient_limit_N", "iso_quasi_static_limit_N",
            "peak_within_transient_limit", "final_within_quasi_static_limit", "peak_over_transient_limit",
-           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part")
+           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part",
+           "valid", "invalid_reason", "within_limits", "verdict")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -571,10 +572,14 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
     try:
         summary = simulate(cfg).summary()
         row.update({k: summary.get(k) for k in METRICS})
+        row["invalid_reason"] = "; ".join(summary["invalid_reasons"])
         row["status"], row["error"] = "ok", ""
     except Exception as exc:  # a failed run is a result, not the end of the sweep
         row.update({k: None for k in METRICS})
         row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
+        # never a measurement: a run that diverged is invalid (validity.py), one the checks refused was not run
+        row["valid"] = False
+        row["invalid_reason"] = f"{'diverged' if isinstance(exc, SimulationError) else 'not run'}: {exc}"
     return row
 
 

@@ -1,0 +1,193 @@
+"""Valid runs only: the rules that withhold a verdict (vphri_mj.validity), contact episodes and the limit
+each is judged by (vphri_mj.episodes), and the verdict's words; each against a hand calculation."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj import episodes, iso, validity
+from vphri_mj.config import ValidityConfig
+from vphri_mj.errors import ConfigError, SimulationError
+from vphri_mj.recording import Recording, Signal
+from vphri_mj.scenario_io import load_scenario
+from vphri_mj.sweep import work
+
+DT = 0.001
+
+
+def _force(segments, n=3000):
+    """A force and depth record [N], [m] with contacts (start step, length, peak N) as half-sine pulses."""
+    force, depth = np.zeros(n), np.zeros(n)
+    for k0, length, peak in segments:
+        shape = np.sin(np.pi * (np.arange(length) + 0.5) / length)
+        force[k0:k0 + length] = peak * shape
+        depth[k0:k0 + length] = 1e-3 * shape
+    return np.arange(n) * DT, force, depth
+
+
+def test_episodes_split_at_gaps_longer_than_the_bridge_and_merge_shorter_ones():
+    gap_long = int(episodes.BRIDGE_S / DT) + 50  # 150 ms apart: two contacts
+    t, f, d = _force([(100, 40, 100.0), (140 + gap_long, 40, 300.0)])
+    eps = episodes.episodes(t, f, d, "hand", DT)
+    assert [e["start_s"] for e in eps] == pytest.approx([0.100, (140 + gap_long) * DT])
+    assert [e["kind"] for e in eps] == ["transient", "transient"]
+    assert eps[0]["end_s"] == pytest.approx(0.140) and eps[0]["duration_s"] == pytest.approx(0.040)
+    t, f, d = _force([(100, 40, 100.0), (140 + 30, 40, 300.0)])  # a 30 ms gap: one contact (a rebound)
+    (one,) = episodes.episodes(t, f, d, "hand", DT)
+    assert one["start_s"] == pytest.approx(0.100) and one["end_s"] == pytest.approx(0.210)
+
+
+def test_a_contact_up_to_half_a_second_is_transient_and_a_longer_one_quasi_static():
+    hand = iso.REGIONS["hand"]
+    # 0.4 s at up to 200 N: transient, judged against 2 x 140 = 280 N: within
+    t, f, d = _force([(100, 400, 200.0)])
+    (e,) = episodes.episodes(t, f, d, "hand", DT)
+    assert e["kind"] == "transient" and e["limit_N"] == 2 * hand.quasi_static_N == 280.0
+    assert e["peak_force_N"] == pytest.approx(200.0, rel=1e-4) and e["within"]
+    # 1.2 s at up to 200 N: quasi-static. Its force after 0.5 s is judged against 140 N: the half-sine
+    # after 0.5 s still reaches its peak 200 N at 0.6 s, so it is over; its first 0.5 s against 280 N.
+    t, f, d = _force([(100, 1200, 200.0)])
+    (e,) = episodes.episodes(t, f, d, "hand", DT)
+    assert e["kind"] == "quasi-static" and e["limit_N"] == 140.0
+    assert e["peak_force_N"] == pytest.approx(200.0, rel=1e-4) and not e["within"]
+    # the first 0.5 s of a half sine of 1.2 s: its value at 0.5 s, 200 sin(pi 0.5 / 1.2)
+    assert e["transient_peak_N"] == pytest.approx(200 * np.sin(np.pi * 0.4995 / 1.2), rel=1e-3)
+    assert e["transient_within"]
+    assert e["ratio"] == pytest.approx(200.0 / 140.0, rel=1e-4)
+
+
+def test_skull_contacts_have_no_transient_allowance():
+    t, f, d = _force([(100, 100, 150.0)])
+    (e,) = episodes.episodes(t, f, d, "skull", DT)
+    assert e["limit_N"] == 130.0 and not e["within"]
+
+
+def test_the_governing_episode_is_named_in_words():
+    t, f, d = _force([(100, 40, 100.0), (2000, 700, 200.0)])
+    eps = episodes.episodes(t, f, d, "hand", DT)
+    i = episodes.governing(eps)
+    assert i == 1
+    # its force after 0.5 s: the half sine of 0.7 s at 0.5 s, 200 sin(pi 0.5 / 0.7) = 156 N, over 140 N
+    qs = 200 * np.sin(np.pi * 500.5 / 700)
+    assert episodes.describe("hand", eps, i) == f"hand: 2nd contact at 2.00 s, quasi-static, {qs:.0f} N against 140 N"
+    assert episodes.governing([]) is None
+
+
+def _recording(n=1000, joints=("j1", "j2"), qd=None, saturated_steps=0, contact_steps=(100, 300)):
+    signals = [Signal("qd", 2, "rad/s"), Signal("n_contacts", 1, "1"), Signal("saturated", 2, "1")]
+    rec = Recording(signals, n, joints)
+    rec.array[:] = 0.0
+    rec.length = n
+    a, b = contact_steps
+    rec.data["n_contacts"][a:b] = 1
+    rec.data["saturated"][a:a + saturated_steps, 1] = 1
+    return rec
+
+
+def _part(**kw):
+    p = {"name": "hand", "body_region": "hand", "mount": "transient", "stiffness_N_per_m": 75e3,
+         "max_penetration_m": 0.001, "max_displacement_m": 0.01}
+    p.update(kw)
+    return p
+
+
+def _cfg(**kw):
+    return dataclasses.replace(vphri_mj.preset("paper-B"), validity=ValidityConfig(**kw))
+
+
+SPEED_OK = {"peak_joint_speed_rad_s": [1.0, 2.0], "rated_joint_speed_rad_s": [3.0, 6.0]}
+
+
+def test_a_valid_run_has_no_reasons():
+    assert validity.check(_cfg(), _recording(), [_part()], SPEED_OK) == {"valid": True, "invalid_reasons": []}
+
+
+def test_a_joint_over_its_rated_speed_makes_the_run_invalid():
+    speed = {"peak_joint_speed_rad_s": [1.0, 6.3], "rated_joint_speed_rad_s": [3.0, 6.0]}
+    out = validity.check(_cfg(), _recording(), [_part()], speed)
+    assert not out["valid"] and out["invalid_reasons"] == ["joint speed: j2 reached 6.3 rad/s, 1.05x its rated "
+                                                           "6 rad/s"]
+    assert validity.check(_cfg(speed_over_rated=1.1), _recording(), [_part()], speed)["valid"]
+
+
+def test_torque_held_at_the_limit_for_more_than_the_share_of_the_contact():
+    # 200 contact steps; 101 of them saturated is 50.5 % > 50 %, 100 is not over
+    assert not validity.check(_cfg(), _recording(saturated_steps=101), [_part()], SPEED_OK)["valid"]
+    out = validity.check(_cfg(), _recording(saturated_steps=100), [_part()], SPEED_OK)
+    assert out["valid"]
+    reasons = validity.check(_cfg(), _recording(saturated_steps=150), [_part()], SPEED_OK)["invalid_reasons"]
+    assert reasons == ["torque saturation: a joint torque at its motor limit for 75 % of the contact (allowed 50 %; "
+                       "j2)"]
+
+
+def test_penetration_beyond_twice_the_depth_at_the_transient_limit():
+    limit = 2 * 280.0 / 75e3  # the hand: F_T = 280 N, k = 75 N/mm: 7.47 mm
+    assert validity.check(_cfg(), _recording(), [_part(max_penetration_m=0.999 * limit)], SPEED_OK)["valid"]
+    out = validity.check(_cfg(), _recording(), [_part(max_penetration_m=1.001 * limit)], SPEED_OK)
+    assert out["invalid_reasons"] == ["penetration: 7.5 mm into hand (hand), deeper than 2 x F_T / k = 7.5 mm"]
+
+
+def test_a_free_body_part_carried_too_far_but_a_clamped_one_is_never_checked():
+    far = _part(max_displacement_m=0.3)
+    assert validity.check(_cfg(), _recording(), [far], SPEED_OK)["invalid_reasons"] == [
+        "part travel: hand (hand, transient) carried 0.30 m, further than 0.25 m"]
+    assert validity.check(_cfg(), _recording(), [dict(far, mount="clamped")], SPEED_OK)["valid"]
+
+
+def test_validity_thresholds_are_checked():
+    with pytest.raises(ConfigError, match=r"validity.saturated_share: must be <= 1.0, got 1.5"):
+        ValidityConfig(saturated_share=1.5)
+    with pytest.raises(ConfigError, match=r"validity.part_travel_m: must be > 0.0, got 0"):
+        load_scenario("paper-B", {"validity.part_travel_m": 0})
+    assert load_scenario("paper-B", {"validity.part_travel_m": 0.5}).validity.part_travel_m == 0.5
+
+
+@pytest.fixture(scope="module")
+def kicked():
+    """paper-B with a wall damper of 1e5 N s/m, forced past the stability check: the damper kicks the arm past
+    the UR3's rated joint speeds without exploding (tests/test_placement.py)."""
+    base = vphri_mj.preset("paper-B")
+    wall = dataclasses.replace(base.wall, damping=1e5)
+    return vphri_mj.simulate(dataclasses.replace(base, wall=wall, duration=1.2), force=True).summary()
+
+
+def test_an_invalid_run_has_no_verdict(kicked):
+    assert not kicked["valid"] and kicked["invalid_reasons"][0].startswith("joint speed: ")
+    assert kicked["verdict"].startswith("no verdict: invalid run (joint speed: ")
+    for key in ("within_limits", "peak_within_transient_limit", "final_within_quasi_static_limit"):
+        assert kicked[key] is None
+        assert all(p[key] is None for p in kicked["body_parts"])
+    assert all(e["within"] is None for p in kicked["body_parts"] for e in p["episodes"])
+    # the numbers stay: they describe the run, only the verdict is withheld
+    assert kicked["peak_contact_force_N"] > 0 and kicked["body_parts"][0]["episodes"]
+
+
+def test_a_valid_run_names_its_governing_episode(preset_run):
+    s = preset_run("paper-A").summary()
+    assert s["valid"] and s["within_limits"] is True
+    (wall,) = s["body_parts"]
+    (e,) = wall["episodes"]  # one contact from 1.08 s to the end, pressed for longer than 0.5 s
+    assert e["kind"] == "quasi-static" and e["start_s"] == pytest.approx(s["first_contact_time_s"])
+    assert e["end_s"] == pytest.approx(s["duration_s"])
+    assert e["transient_peak_N"] == pytest.approx(s["peak_contact_force_N"])  # the impact is in the first 0.5 s
+    assert s["governing_episode"] == {"body_part": "wall", "index": 0}
+    assert s["verdict"] == (f"within the limits; closest: wall: 1st contact at {e['start_s']:.2f} s, quasi-static, "
+                            f"its first 0.5 s, {e['transient_peak_N']:.0f} N against {e['transient_limit_N']:.0f} N")
+
+
+def test_a_diverged_run_is_invalid_and_a_sweep_row_says_so():
+    stiff = dataclasses.replace(vphri_mj.preset("paper-B-free"), timestep=0.005, duration=0.2)
+    stiff = dataclasses.replace(stiff, joint=dataclasses.replace(stiff.joint, law="constant", k=(2e4,) * 6))
+    with pytest.raises(SimulationError) as info:
+        vphri_mj.simulate(stiff, check=False)
+    s = info.value.result.summary()
+    assert not s["valid"] and s["invalid_reasons"][0].startswith("diverged: the simulation became unstable")
+    row = work(("r1", {}, stiff))  # the checks refuse it before it runs: not run
+    assert row["status"] == "failed" and row["valid"] is False and row["invalid_reason"].startswith("not run: ")
+    row = work(("r2", {}, dataclasses.replace(vphri_mj.preset("paper-A"), duration=1.2)))
+    assert row["status"] == "ok" and row["valid"] is True and row["invalid_reason"] == ""
+    assert row["within_limits"] is True and row["verdict"].startswith("within the limits")
