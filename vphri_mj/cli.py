@@ -113,6 +113,9 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         if not p["episodes"] and len(parts) == 1:
             continue
         within = {True: "within", False: "OVER", None: "no verdict"}[p["within_limits"]]
+        if not p["episodes"]:
+            print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): no contact")
+            continue
         print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): {len(p['episodes'])} contact(s), "
               f"impact peak {_fmt_value(p['impact_peak_force_N'])} N (closed form "
               f"{_fmt_value(p['closed_form_peak_N'])} N), peak {_fmt_value(p['peak_contact_force_N'])} N, final "
