@@ -282,3 +282,44 @@ def test_a_lost_worker_ends_the_session_with_a_clear_error(tmp_path, monkeypatch
     assert "00001" not in [r[0] for r in rows[1:]]
     session = json.loads((tmp_path / "out" / "run.json").read_text())["sessions"][-1]
     assert session["status"] == "failed" and "ended abruptly" in session["error"]
+
+
+@pytest.mark.slow
+def test_kill_9_of_a_sweep_leaves_no_worker_running(tmp_path, reference):
+    """`kill -9` of a running `vphri sweep --workers 2` (what an out-of-memory killer or a CI timeout does)
+    runs no clean-up in the parent: its workers end by themselves (parallel._end_with_parent: the kernel's
+    parent-death signal, a watchdog as fallback), within WATCHDOG_S and a margin for a loaded machine.
+    Before, both workers stayed alive and idle for as long as they were watched (80 s and more). The
+    directory then resumes to the uninterrupted table."""
+    from vphri_mj.parallel import WATCHDOG_S
+
+    sweep_file = tmp_path / "interrupt.toml"
+    sweep_file.write_text(SWEEP)
+    out = tmp_path / "out"
+    proc = start(sweep_cmd(sweep_file, out, "--workers", "2"))
+    deadline = time.monotonic() + 120
+    table = out / "results.csv"
+    while time.monotonic() < deadline and proc.poll() is None:  # until the workers have done a run
+        if table.exists() and len(read_table(table)) > 2:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    workers = [m for m in group_members(proc.pid) if not m.startswith(f"{proc.pid} ")]
+    assert len(workers) >= 2, workers
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate()
+    gone_by = time.monotonic() + WATCHDOG_S + 5.0
+    while time.monotonic() < gone_by and group_members(proc.pid):
+        time.sleep(0.05)
+    left = group_members(proc.pid)
+    if left:
+        os.killpg(proc.pid, signal.SIGKILL)
+    assert not left, f"kill -9 of the sweep left its workers running: {left}"
+    import json
+
+    done = subprocess.run(sweep_cmd(sweep_file, out, "--workers", "2"), capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "complete" in done.stdout, done.stderr
+    assert (out / "results.csv").read_bytes() == (reference / "results.csv").read_bytes()
+    sessions = json.loads((out / "run.json").read_text())["sessions"]
+    # the killed session could not record its end: it stays as it was when it started
+    assert [s["status"] for s in sessions] == ["running", "complete"], sessions

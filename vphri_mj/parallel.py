@@ -127,9 +127,44 @@ def sigint_once() -> Iterator[SigintHold]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _worker_init(initializer: Callable | None, initargs: tuple) -> None:
-    """In each worker: Ctrl-C is the parent's business (it stops the workers with SIGTERM)."""
+#: How often a worker's watchdog checks that its parent is alive [s] (where the kernel cannot tell it).
+WATCHDOG_S = 1.0
+#: Linux's prctl option: a signal to this process when its parent thread ends (<linux/prctl.h>).
+_PR_SET_PDEATHSIG = 1
+
+
+def _end_with_parent(parent: int) -> None:
+    """End this worker when its parent process is gone: ``kill -9`` of a sweep (an out-of-memory killer,
+    a CI timeout) runs no clean-up in the parent, and its workers would otherwise wait for work for ever.
+    On Linux the kernel sends SIGTERM (prctl PR_SET_PDEATHSIG; the worker installs no SIGTERM handler, so
+    it ends at once); elsewhere, and as a fallback, a daemon thread checks every WATCHDOG_S that the
+    parent is still this process's parent. A parent that died before either was set up is seen at once."""
+    if os.getppid() != parent:
+        os._exit(1)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the watchdog alone
+        pass
+    if os.getppid() != parent:  # died between the first check and prctl
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(WATCHDOG_S)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="vphri-parent-watchdog", daemon=True).start()
+
+
+def _worker_init(parent: int, initializer: Callable | None, initargs: tuple) -> None:
+    """In each worker: Ctrl-C is the parent's business (it stops the workers with SIGTERM), and the
+    worker ends when its parent is gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _end_with_parent(parent)
     if initializer is not None:
         initializer(*initargs)
 
@@ -140,7 +175,7 @@ class Pool(ProcessPoolExecutor):
     def __init__(self, max_workers: int | None = None, mp_context=None, initializer: Callable | None = None,
                  initargs: tuple = ()):
         super().__init__(max_workers=max_workers, mp_context=mp_context, initializer=_worker_init,
-                         initargs=(initializer, initargs))
+                         initargs=(os.getpid(), initializer, initargs))
 
     def submit(self, fn, /, *args, **kwargs) -> Future:
         # Workers are forked here (at the first submit with fork, on demand with spawn): hold SIGINT so
