@@ -258,12 +258,12 @@ def test_every_pick_place_preset_runs_detects_and_freezes(name):
 def test_a_users_mjcf_with_other_joints_and_its_own_limits(tmp_path):
     """A file's robot: its <numeric> speed and acceleration limits time the task, and a joint of the
     scene that is not the robot's (a slider) is held by the IK, not used to reach the waypoints."""
-    import shutil
-
     from vphri_mj.assets import model_path
     from vphri_mj.robots import UR_JOINTS
 
-    shutil.copy(model_path("ur3").parent / "ur3.xml", tmp_path / "ur3.xml")
+    # The arm's own speed and acceleration tables are left out: the scene below gives its own.
+    arm = (model_path("ur3").parent / "ur3.xml").read_text()
+    (tmp_path / "ur3.xml").write_text(arm[:arm.index("  <custom>")] + arm[arm.index("</custom>\n") + 10:])
     (tmp_path / "scene.xml").write_text("""<mujoco model="ur3 and a slider">
   <include file="ur3.xml"/>
   <custom>
@@ -287,5 +287,6 @@ def test_a_users_mjcf_with_other_joints_and_its_own_limits(tmp_path):
     rows = np.array([home, *cfg.task.joints])
     expected = task.min_durations(rows, np.array([3, 3, 3, 6, 6, 6.0]), np.full(6, 4.0), 0.5, 6)
     assert np.allclose(cfg.task.durations, expected, rtol=1e-15, atol=0)
-    with pytest.raises(ConfigError, match="task: the robot has no flange site"):  # a file's robot names none
-        dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, flange_site=None))
+    # robot.flange_site unset: the file's site named attachment_site is the flange (issue 20).
+    unset = dataclasses.replace(cfg, robot=dataclasses.replace(cfg.robot, flange_site=None))
+    assert unset.robot.flange_site == "attachment_site" and unset.task.joints == cfg.task.joints

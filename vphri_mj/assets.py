@@ -4,7 +4,8 @@ The MJCF files live in ``models/`` at the top of the repository, one folder per 
 Menagerie: ``models/<robot>/<robot>.xml`` (the arm alone) and ``models/<robot>/scene.xml`` (the arm
 with floor, cameras and the ``wall``). A wheel carries them inside the package as ``vphri_mj/models``
 (pyproject.toml's force-include); a checkout (editable install) finds them next to the package.
-Paths come from ``__file__``, never from the working directory.
+Paths come from ``__file__``, never from the working directory. ``model_files`` lists every file a
+model reads (its includes and assets), for the cache of vphri_mj.robots and the hashes of provenance.
 
 A model is named by its robot (``"ur3"``, ``"panda"``: that robot's scene), by ``"<robot>/<file>"``
 (``"ur3/ur3"``: the arm alone), or by a path to an .xml file. ``"scene"``, the name of the UR3's scene
@@ -13,6 +14,7 @@ before the robots had folders, still means the UR3's scene (old scenario files s
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -88,3 +90,46 @@ def model_path(name: str = DEFAULT_ROBOT) -> Path:
 def load_model(name: str = DEFAULT_ROBOT) -> mujoco.MjModel:
     """Compile a bundled model (or an MJCF file) into an MjModel."""
     return mujoco.MjModel.from_xml_path(str(model_path(name)))
+
+
+def _includes(file: Path, top: Path, seen: list[Path]) -> None:
+    """Append to `seen` every file that `file` includes (<include file=...>), depth first in document
+    order. MuJoCo resolves an include against the top-level file's folder first and then against the
+    including file's folder (checked on 4.0.1); the same order here."""
+    try:
+        root = ET.parse(file).getroot()
+    except (OSError, ET.ParseError):
+        return  # MuJoCo's compiler says what is wrong with it
+    for element in root.iter("include"):
+        name = element.get("file")
+        if not name:
+            continue
+        candidate = top / name
+        if not candidate.is_file() and (file.parent / name).is_file():
+            candidate = file.parent / name
+        candidate = candidate.resolve()
+        if candidate not in seen:
+            seen.append(candidate)
+            _includes(candidate, top, seen)
+
+
+def model_files(path: str | Path) -> tuple[Path, ...]:
+    """Every file a model reads, absolute: the MJCF file itself, the files it includes (recursively),
+    then its assets' files (meshes, height fields and skins under the compiler's meshdir, textures
+    under its texturedir). A file may be missing (MuJoCo's compiler then refuses the model)."""
+    path = Path(path).resolve()
+    files = [path]
+    _includes(path, path.parent, files)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError:
+        return tuple(files)
+    meshdir, texturedir = path.parent / (spec.meshdir or ""), path.parent / (spec.texturedir or "")
+    names = [(meshdir, a.file) for a in (*spec.meshes, *spec.hfields, *spec.skins)]
+    names += [(texturedir, f) for t in spec.textures for f in (t.file, *t.cubefiles)]
+    for folder, name in names:
+        if name:
+            candidate = (folder / name).resolve()
+            if candidate not in files:
+                files.append(candidate)
+    return tuple(files)

@@ -186,7 +186,7 @@ class RobotConfig:
 
     model: str = "ur3"  # a robot of `vphri robots` or an MJCF scene file (relative to the scenario file)
     joints: tuple[str, ...] | None = None  # the joints driven, in order; unset: the robot's (a file's hinges)
-    flange_site: str | None = None  # the flange site; unset: attachment_site (built-in), none (a file)
+    flange_site: str | None = None  # the flange site; unset: the model's attachment_site (none if it has none)
     armature: tuple[float, ...] | None = None  # motor reflected inertia [kg m^2]; unset: the model's armature
     link_armature: tuple[float, ...] | float = 0.0  # case B: armature left on the joint [kg m^2]
     torque_limit: tuple[float, ...] | None = None  # motor torque limits [Nm]; unset: the actuators' force ranges

@@ -1,12 +1,15 @@
 """What produced a result: versions, platform, command, time, and the git commit of a checkout.
 
 ``run_info`` gives the dictionary written as ``run.json`` beside every run, sweep and
-reproduction, so that a result can be traced to the code and the command that made it.
+reproduction, so that a result can be traced to the code and the command that made it;
+``model_record`` the robot model's files and their sha256, which run.json and scenario.toml record,
+so that a result can be traced to the exact MJCF (a path alone names a file that may change).
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
 import platform
 import subprocess
 import sys
@@ -45,6 +48,36 @@ def git_commit() -> dict | None:
     except (OSError, subprocess.SubprocessError):
         return None
     return {"commit": commit, "dirty": bool(status.strip())}
+
+
+def sha256(path: Path) -> str | None:
+    """The file's SHA-256, hex; None for a file that cannot be read."""
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+    except OSError:
+        return None
+    return digest.hexdigest()
+
+
+def model_record(model: str) -> dict:
+    """The robot model a scenario names (robot.model: a built-in name or an MJCF path) as run.json
+    records it: {"model_file": its absolute path, "model_sha256": the file's SHA-256, "model_files":
+    {name: SHA-256} of every file it reads (the file, its <include>s, its meshes and textures:
+    assets.model_files), each named relative to the model file's folder (absolute if outside it)}."""
+    from .assets import model_files, model_path
+
+    path = model_path(model)
+    files = {}
+    for f in model_files(path):
+        try:
+            name = f.relative_to(path.parent).as_posix()
+        except ValueError:
+            name = str(f)
+        files[name] = sha256(f)
+    return {"model_file": str(path), "model_sha256": files[path.name], "model_files": files}
 
 
 def now() -> str:

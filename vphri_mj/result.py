@@ -146,6 +146,7 @@ class Result:
                                    wall_time_s=self.provenance.get("wall_time_s", 0.0),
                                    forced=self.provenance.get("forced", False),
                                    checks_overridden=list(self.provenance.get("checks_overridden", [])),
-                                   scenario=self.config.name, case=self.config.case)
+                                   scenario=self.config.name, case=self.config.case,
+                                   robot_model=provenance.model_record(self.config.robot.model))
         atomic_write_text(directory / "run.json", json.dumps(_clean(info), indent=2) + "\n")
         return directory

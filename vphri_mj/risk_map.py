@@ -105,8 +105,8 @@ def flange_path(cfg, n: int = PATH_SAMPLES) -> np.ndarray:
     from .task import flange_path as task_flange_path
 
     if cfg.robot.flange_site is None:
-        raise ConfigError("the risk map's grid follows the flange: robot.flange_site is unset for this robot file "
-                          "(name the site at the flange)")
+        raise ConfigError("the risk map's grid follows the flange: robot.flange_site is unset and this robot file "
+                          "has no site named attachment_site (name the site at the flange)")
     return np.asarray(task_flange_path(cfg, n)[1], float)
 
 

@@ -1,17 +1,23 @@
 """The robots a scenario can choose: the bundled arms and a user's own MJCF.
 
 A built-in robot is a folder of models/ (assets.py) plus the facts the model file cannot hold: its
-joints in kinematic order, the flange site, the rated joint speeds, the datasheet's reach, payload
-and weight, each with its source (the model's README.md gives every number of the model itself).
-The torque limits and the moving mass are read from the model (the actuators' force ranges, the
-masses of the bodies below the first joint), so that they cannot disagree with what is simulated.
+joints in kinematic order, the datasheet's reach, payload and weight, a description, and the source
+of every number (the model's README.md gives every number of the model itself). Everything the
+simulation uses is read from the model file, for a built-in robot and a user's file alike (one code
+path): the torque limits (the actuators' force ranges), the armature, the joint ranges, the moving
+mass (the masses of the bodies below the first joint), and the rated joint speeds and acceleration
+limits (``<numeric name="max_joint_speed">`` [rad/s] and ``<numeric name="max_joint_acceleration">``
+[rad/s^2], one value per joint), so that a copy of a shipped model runs as it is.
 
 A user's MJCF is described by the file: its joints (``[robot] joints``, default: the file's hinge
-joints in order), its flange site (``flange_site``, optional) and its torque limits (the force
-ranges of the joints' actuators). ``robot(spec)`` checks that the file can be used and raises
-ConfigError naming what is wrong: a joint that does not exist (with the closest name), a joint
-that is not a hinge, a joint without a torque motor, an actuator without a torque limit, a moving
-link without mass.
+joints in order), its flange site (``flange_site``; unset: the file's ``attachment_site`` if it has
+one, as every built-in model and MuJoCo Menagerie's arms do) and its torque limits (the force ranges
+of the joints' actuators). ``robot(spec)`` checks that the file can be used and raises ConfigError
+naming what is wrong: a joint that does not exist (with the closest name), a joint that is not a
+hinge, a joint without a torque motor, an actuator without a torque limit, a moving body whose mass
+or inertia is not positive (MuJoCo itself loads a welded body's ``mass="-1"`` as 0 kg), a speed or
+acceleration table of the wrong length. ``derived`` refuses a joint without armature when the
+scenario gives none (the rotor inertia sets the impact: it is not guessed).
 """
 
 from __future__ import annotations
@@ -33,63 +39,54 @@ UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_
 PANDA_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 FLANGE_SITE = "attachment_site"
 
-_DEG = math.pi / 180.0
-
 UR_ACCEL_SOURCE = ("Universal_Robots_ROS2_Driver, ur_moveit_config/config/joint_limits.yaml: 5 rad/s^2 on every "
                    "joint (UR: the robot has no joint acceleration limits of its own, only torque limits; these were "
                    "'chosen conservatively' for time parameterisation)")
-#: The UR arms' joint acceleration limits [rad/s^2] (UR_ACCEL_SOURCE).
-UR_ACCEL = (5.0,) * 6
+#: The names of the model file's per-joint limit tables (MJCF <custom><numeric>), with their units.
+SPEED_NUMERIC, ACCEL_NUMERIC = "max_joint_speed", "max_joint_acceleration"
 
 
-def _deg(*values: float) -> tuple[float, ...]:
-    return tuple(v * _DEG for v in values)
-
-
-#: The facts of each bundled robot the model file does not hold, with their sources.
+#: The facts of each bundled robot the model file does not hold, with the sources of every number
+#: (those of the file's speed and acceleration tables too: models/<robot>/README.md, and a comment
+#: beside each table in the file).
 BUILTIN: dict[str, dict] = {
     "ur3": dict(
         description="Universal Robots UR3 (CB3), the paper's robot, in the paper's Table 1 frames",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), accel_limit=UR_ACCEL, reach_m=0.500,
-        payload_kg=3.0, weight_kg=11.0,
-        sources={"speed_limit": "Universal Robots, UR3 (CB3) datasheet: 180 deg/s base, shoulder, elbow; 360 deg/s "
-                                "wrists",
-                 "accel_limit": UR_ACCEL_SOURCE,
+        joints=UR_JOINTS, reach_m=0.500, payload_kg=3.0, weight_kg=11.0,
+        sources={"speed_limit": "models/ur3/ur3.xml max_joint_speed: Universal Robots, UR3 (CB3) datasheet, "
+                                "180 deg/s base, shoulder, elbow; 360 deg/s wrists",
+                 "accel_limit": "models/ur3/ur3.xml max_joint_acceleration: " + UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur3/README.md: UR3 (CB3) datasheet, 56, 56, 28, 12, 12, 12 Nm",
                  "reach_m": "UR3 (CB3) datasheet: 500 mm", "payload_kg": "UR3 (CB3) datasheet: 3 kg",
                  "weight_kg": "UR3 (CB3) datasheet: 11 kg",
                  "moving_mass_kg": "the model's link masses (models/ur3/README.md: UR's DH article)"}),
     "ur3e": dict(
         description="Universal Robots UR3e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 360, 360, 360), accel_limit=UR_ACCEL, reach_m=0.500,
-        payload_kg=3.0, weight_kg=11.2,
-        sources={"speed_limit": "models/ur3e/README.md: Universal_Robots_ROS2_Description config/ur3e/"
-                                "joint_limits.yaml",
-                 "accel_limit": UR_ACCEL_SOURCE,
+        joints=UR_JOINTS, reach_m=0.500, payload_kg=3.0, weight_kg=11.2,
+        sources={"speed_limit": "models/ur3e/ur3e.xml max_joint_speed (README.md): Universal_Robots_ROS2_Description "
+                                "config/ur3e/joint_limits.yaml, 180, 180, 180, 360, 360, 360 deg/s",
+                 "accel_limit": "models/ur3e/ur3e.xml max_joint_acceleration: " + UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur3e/README.md: the same joint_limits.yaml, 54, 54, 28, 9, 9, 9 Nm",
                  "reach_m": "UR3e datasheet: 500 mm", "payload_kg": "UR3e datasheet: 3 kg",
                  "weight_kg": "UR3e datasheet: 11.2 kg",
                  "moving_mass_kg": "the model's link masses (models/ur3e/README.md: UR's DH article)"}),
     "ur5e": dict(
         description="Universal Robots UR5e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(180, 180, 180, 180, 180, 180), accel_limit=UR_ACCEL, reach_m=0.850,
-        payload_kg=5.0,
-        weight_kg=20.6,
-        sources={"speed_limit": "models/ur5e/README.md: Universal_Robots_ROS2_Description config/ur5e/"
-                                "joint_limits.yaml",
-                 "accel_limit": UR_ACCEL_SOURCE,
+        joints=UR_JOINTS, reach_m=0.850, payload_kg=5.0, weight_kg=20.6,
+        sources={"speed_limit": "models/ur5e/ur5e.xml max_joint_speed (README.md): Universal_Robots_ROS2_Description "
+                                "config/ur5e/joint_limits.yaml, 180 deg/s on every joint",
+                 "accel_limit": "models/ur5e/ur5e.xml max_joint_acceleration: " + UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur5e/README.md: the same joint_limits.yaml, 150, 150, 150, 28, 28, 28 Nm",
                  "reach_m": "UR5e datasheet: 850 mm", "payload_kg": "UR5e datasheet: 5 kg",
                  "weight_kg": "UR5e datasheet: 20.6 kg",
                  "moving_mass_kg": "the model's link masses (models/ur5e/README.md: UR's DH article)"}),
     "ur10e": dict(
         description="Universal Robots UR10e (e-Series)",
-        joints=UR_JOINTS, speed_limit=_deg(120, 120, 180, 180, 180, 180), accel_limit=UR_ACCEL, reach_m=1.300,
-        payload_kg=12.5,
-        weight_kg=33.5,
-        sources={"speed_limit": "models/ur10e/README.md: Universal_Robots_ROS2_Description config/ur10e/"
-                                "joint_limits.yaml",
-                 "accel_limit": UR_ACCEL_SOURCE,
+        joints=UR_JOINTS, reach_m=1.300, payload_kg=12.5, weight_kg=33.5,
+        sources={"speed_limit": "models/ur10e/ur10e.xml max_joint_speed (README.md): "
+                                "Universal_Robots_ROS2_Description config/ur10e/joint_limits.yaml, 120, 120, 180, "
+                                "180, 180, 180 deg/s",
+                 "accel_limit": "models/ur10e/ur10e.xml max_joint_acceleration: " + UR_ACCEL_SOURCE,
                  "torque_limit": "models/ur10e/README.md: the same joint_limits.yaml, 330, 330, 150, 54, 54, 54 Nm",
                  "reach_m": "UR10e datasheet: 1300 mm",
                  "payload_kg": "UR10e datasheet: 12.5 kg (10 kg in the datasheets before UR's 2022 payload update)",
@@ -97,13 +94,12 @@ BUILTIN: dict[str, dict] = {
                  "moving_mass_kg": "the model's link masses (models/ur10e/README.md: UR's DH article)"}),
     "panda": dict(
         description="Franka Emika Panda arm, 7 joints, without hand",
-        joints=PANDA_JOINTS, speed_limit=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
-        accel_limit=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0), reach_m=0.855,
-        payload_kg=3.0, weight_kg=18.0,
-        sources={"speed_limit": "models/panda/README.md: Franka's documentation, 'Robot and interface "
-                                "specifications'",
-                 "accel_limit": "Franka's documentation, 'Robot and interface specifications' (limits in the "
-                                "joint space): 15, 7.5, 10, 12.5, 15, 20, 20 rad/s^2",
+        joints=PANDA_JOINTS, reach_m=0.855, payload_kg=3.0, weight_kg=18.0,
+        sources={"speed_limit": "models/panda/panda.xml max_joint_speed (README.md): Franka's documentation, "
+                                "'Robot and interface specifications', 2.175 (joints 1-4), 2.61 (5-7) rad/s",
+                 "accel_limit": "models/panda/panda.xml max_joint_acceleration: Franka's documentation, 'Robot and "
+                                "interface specifications' (limits in the joint space): 15, 7.5, 10, 12.5, 15, 20, "
+                                "20 rad/s^2",
                  "torque_limit": "models/panda/README.md: the same, 87, 87, 87, 87, 12, 12, 12 Nm",
                  "reach_m": "Franka Emika Panda datasheet: 855 mm", "payload_kg": "Panda datasheet: 3 kg",
                  "weight_kg": "Panda datasheet: about 18 kg",
@@ -159,6 +155,43 @@ def _compile(path: Path) -> mujoco.MjModel:
                               "an <inertial> or geoms with mass (MuJoCo: mass and inertia of moving bodies must be "
                               "larger than mjMINVAL)") from None
         raise ConfigError(f"robot.model: MuJoCo cannot compile {path}: {text}") from None
+
+
+def _check_masses(path: Path, label: str) -> None:
+    """Refuse a body that moves with a joint and states a mass or an inertia that is not positive
+    (<inertial mass="-1">, mass="0", a negative diaginertia). MuJoCo refuses it on a body with a joint,
+    but loads it on a body welded to a moving one (a payload under the flange) as 0 kg without a word."""
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError:
+        return  # _compile reports what MuJoCo cannot read
+
+    def walk(body, moving: bool) -> None:
+        moving = moving or len(body.joints) > 0
+        if moving and body.explicitinertial:
+            name = body.name or "(unnamed)"
+            if not body.mass > 0:
+                raise ConfigError(f"robot.model: body {name!r} of {label} moves with the arm and its <inertial> "
+                                  f"gives mass = {body.mass:g} kg; a moving body's mass must be > 0 kg (MuJoCo "
+                                  "would load it as 0 kg). Give its real mass, or remove the body")
+            full = np.asarray(body.fullinertia, float)
+            if np.isnan(full[0]):
+                inertia, what = np.asarray(body.inertia, float), "diaginertia"
+                bad = not np.all(inertia >= 0)
+            else:
+                matrix = np.array([[full[0], full[3], full[4]], [full[3], full[1], full[5]],
+                                   [full[4], full[5], full[2]]])
+                inertia, what = full, "fullinertia"
+                bad = bool(np.linalg.eigvalsh(matrix).min() < 0)
+            if bad:
+                raise ConfigError(f"robot.model: body {name!r} of {label} moves with the arm and its <inertial> "
+                                  f"gives {what} = {' '.join(f'{v:g}' for v in inertia)} kg m^2; an inertia must "
+                                  "be positive semi-definite (diaginertia >= 0, fullinertia's eigenvalues >= 0)")
+        for child in body.bodies:
+            walk(child, moving)
+
+    for body in spec.worldbody.bodies:
+        walk(body, False)
 
 
 def _closest(name: str, valid: list[str]) -> str:
@@ -251,18 +284,63 @@ def describe_model(model: mujoco.MjModel, joints: tuple[str, ...] | None, flange
         limits.append(limit)
         armature.append(float(model.dof_armature[model.jnt_dofadr[j]]))
         ranges.append(tuple(float(v) for v in model.jnt_range[j]) if model.jnt_limited[j] else None)
+    if flange_site is None and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, FLANGE_SITE) >= 0:
+        flange_site = FLANGE_SITE  # the flange of every built-in model and of MuJoCo Menagerie's arms
     if flange_site is not None and mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, flange_site) < 0:
         sites = [_name(model, mujoco.mjtObj.mjOBJ_SITE, s) for s in range(model.nsite)]
         raise ConfigError(f"robot.flange_site: {label} has no site {flange_site!r}{_closest(flange_site, sites)} "
                           f"(its sites: {', '.join(sites) or '(none)'})")
-    return {"joints": tuple(joints), "torque_limit": tuple(limits), "armature": tuple(armature),
-            "joint_range": tuple(ranges), "moving_mass_kg": moving_mass(model)}
+    _check_colliding_masses(model, label)
+    return {"joints": tuple(joints), "flange_site": flange_site, "torque_limit": tuple(limits),
+            "armature": tuple(armature), "joint_range": tuple(ranges), "moving_mass_kg": moving_mass(model),
+            "speed_limit": _table(model, SPEED_NUMERIC, tuple(joints), label, "rad/s"),
+            "accel_limit": _table(model, ACCEL_NUMERIC, tuple(joints), label, "rad/s^2")}
+
+
+def _check_colliding_masses(model: mujoco.MjModel, label: str) -> None:
+    """Refuse a body that moves with the arm, can touch (a geom with contype or conaffinity) and
+    weighs 0 kg: a payload or tool whose geoms have density 0 (the built-in models' geom classes)
+    and no <inertial> would hit with no mass of its own."""
+    moving = np.zeros(model.nbody, dtype=bool)
+    for b in range(1, model.nbody):
+        moving[b] = model.body_jntnum[b] > 0 or moving[model.body_parentid[b]]
+    for b in np.flatnonzero(moving & (model.body_mass <= 0)):
+        geoms = range(model.body_geomadr[b], model.body_geomadr[b] + model.body_geomnum[b])
+        if any(model.geom_contype[g] or model.geom_conaffinity[g] for g in geoms):
+            raise ConfigError(f"robot.model: body {_name(model, mujoco.mjtObj.mjOBJ_BODY, b)!r} of {label} moves "
+                              "with the arm and takes contacts, but its mass is 0 kg (no <inertial>, and its geoms "
+                              "have density 0 or mass 0); give it an <inertial mass=...> > 0 kg or geoms with mass")
+
+
+def _table(model: mujoco.MjModel, name: str, joints: tuple[str, ...], label: str,
+           unit: str) -> tuple[float, ...] | None:
+    """The model's per-joint <numeric name=NAME> (rated speeds [rad/s], acceleration limits [rad/s^2]),
+    one positive value per joint of `joints`; None without one."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if i < 0:
+        return None
+    adr, size = model.numeric_adr[i], model.numeric_size[i]
+    values = tuple(float(v) for v in model.numeric_data[adr:adr + size])
+    if size != len(joints):
+        raise ConfigError(f'robot.model: <numeric name="{name}"> of {label} has {size} values; expected '
+                          f"{len(joints)} [{unit}], one per joint of robot.joints ({', '.join(joints)})")
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise ConfigError(f'robot.model: <numeric name="{name}"> of {label} is {list(values)}; every value '
+                          f"must be a finite number > 0 [{unit}]")
+    return values
 
 
 @functools.lru_cache(maxsize=64)
-def _load(path: str, mtime_ns: int, joints: tuple[str, ...] | None, flange_site: str | None,
+def _load(path: str, mtimes_ns: tuple[int, ...], joints: tuple[str, ...] | None, flange_site: str | None,
           label: str, limits_given: bool = False) -> dict:
+    """describe_model of the file `path`, cached while none of the files it reads changes (mtimes_ns:
+    theirs, assets.model_files)."""
+    _check_masses(Path(path), label)
     return describe_model(_compile(Path(path)), joints, flange_site, label, limits_given)
+
+
+def _mtimes(path: Path) -> tuple[int, ...]:
+    return tuple(f.stat().st_mtime_ns if f.is_file() else -1 for f in assets.model_files(path))
 
 
 def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = None,
@@ -294,7 +372,7 @@ def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = Non
         path, facts, builtin, flange = p.resolve(), {}, False, flange_site
         name, label = p.stem, f"the robot of {p.name}"
         joints = None if joints is None else tuple(joints)
-    described = dict(_load(str(path), path.stat().st_mtime_ns, joints, flange, label, torque_limit is not None))
+    described = dict(_load(str(path), _mtimes(path), joints, flange, label, torque_limit is not None))
     if torque_limit is not None:  # given in the scenario (robot.torque_limit): it replaces the actuators' ranges
         n = len(described["joints"])
         if isinstance(torque_limit, (int, float)):
@@ -303,25 +381,10 @@ def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = Non
             raise ConfigError(f"robot.torque_limit: {label} has {n} joints; expected {n} numbers, got "
                               f"{len(torque_limit)}")
         described["torque_limit"] = tuple(float(v) for v in torque_limit)
-    if not builtin:  # a file's own rated speeds: a <numeric name="max_joint_speed"> with one value per joint
-        facts = {"speed_limit": _file_speeds(path, len(described["joints"])),
-                 "accel_limit": _file_speeds(path, len(described["joints"]), "max_joint_acceleration")}
     return Robot(name=name, model=name if builtin else str(path), path=path, builtin=builtin,
-                 description=facts.get("description", f"a user's MJCF: {path}"), flange_site=flange,
-                 speed_limit=facts.get("speed_limit"), accel_limit=facts.get("accel_limit"),
-                 reach_m=facts.get("reach_m"),
+                 description=facts.get("description", f"a user's MJCF: {path}"), reach_m=facts.get("reach_m"),
                  payload_kg=facts.get("payload_kg"), weight_kg=facts.get("weight_kg"),
                  sources=tuple(facts.get("sources", {}).items()), **described)
-
-
-def _file_speeds(path: Path, n: int, name: str = "max_joint_speed") -> tuple[float, ...] | None:
-    """A file's per-joint <numeric name=NAME> (rated speeds [rad/s], or accelerations [rad/s^2])."""
-    model = _compile(path)
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
-    if i < 0 or model.numeric_size[i] != n:
-        return None
-    adr = model.numeric_adr[i]
-    return tuple(float(v) for v in model.numeric_data[adr:adr + n])
 
 
 def robots() -> list[Robot]:
@@ -423,6 +486,16 @@ def derived(r: Robot, cfg, values: dict) -> dict:
     the armature)."""
     out = dict(values)
     if out["robot.armature"] is None:
+        missing = [j for j, a in zip(r.joints, r.armature, strict=True) if not a > 0]
+        if missing:  # the reflected rotor inertia sets a geared arm's impact: it is asked for, not guessed
+            where = f"the {r.name}" if r.builtin else f"the robot of {r.path.name}"
+            raise ConfigError(
+                f"robot.armature: unset, and {where} gives joint{'s' if len(missing) > 1 else ''} "
+                f"{', '.join(missing)} armature = 0 kg m^2. Set each joint's motor inertia as seen by the link, "
+                "armature = J_rotor x N^2 [kg m^2] (J_rotor: the rotor's inertia [kg m^2], N: the gear ratio; "
+                'e.g. 1.4e-5 x 101^2 = 0.14), in the file (<joint armature="..."/>) or in the scenario '
+                f"([robot] armature = one value > 0 per joint of {', '.join(r.joints)}); it sets how much of the "
+                "motor's inertia hits in case A and the virtual rotor's inertia in case B")
         out["robot.armature"] = r.armature
     ur3 = r.builtin and r.name == "ur3" and r.joints == UR_JOINTS
     if out["joint.kmax"] is None:

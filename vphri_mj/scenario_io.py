@@ -343,6 +343,7 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
     if provenance:
         lines += ["# The whole resolved scenario of this run: `vphri run scenario.toml --out OTHER` reproduces",
                   "# summary.json (run.json beside it says what produced it)."]
+        lines += _model_lines(cfg.robot.model)
         if custom:
             law = cfg.joint.custom
             lines += [f"# joint.law = 'custom': the Python stiffness law {getattr(law, 'name', type(law).__name__)!r} "
@@ -365,6 +366,21 @@ def scenario_to_toml(cfg: C.ScenarioConfig, provenance: bool = False) -> str:
         lines += ["", f"[[{BODY}]]  # {body.name}: {inspect.getdoc(C.BodyConfig).splitlines()[0]}"]
         lines += _field_lines(body, comments)
     return "\n".join(lines) + "\n"
+
+
+def _model_lines(model: str) -> list[str]:
+    """The provenance header's record of the robot model: its file and the SHA-256 of every file it
+    reads (provenance.model_record), so that a changed MJCF is seen even where its path is the same."""
+    from .assets import models_dir
+    from .provenance import model_record
+
+    record = model_record(model)
+    path = Path(record["model_file"])
+    if path.is_relative_to(models_dir().resolve()):  # a built-in: the same record in every checkout
+        path = Path("models") / path.relative_to(models_dir().resolve())
+    lines = [f"# robot.model file: {path.as_posix()}, and the SHA-256 of every file it reads:"]
+    lines += [f"#   sha256 {digest or '(unreadable)'}  {name}" for name, digest in record["model_files"].items()]
+    return lines
 
 
 def _field_lines(obj, comments: dict[str, str], skip: set[str] = frozenset()) -> list[str]:

@@ -66,7 +66,7 @@ class Kinematics:
     def __init__(self, r):
         if r.flange_site is None:
             raise ConfigError("task: the robot has no flange site; give robot.flange_site (the site the waypoints "
-                              "are for)")
+                              "are for; unset, it is the file's site named attachment_site, and this file has none)")
         self.model = mujoco.MjModel.from_xml_path(str(r.path))
         self.data = mujoco.MjData(self.model)
         self.site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, r.flange_site)

@@ -139,9 +139,15 @@
   </actuator>
 
   <custom>
-    <!-- Franka's joint speed limits [rad/s] in joint order. MuJoCo does not enforce them; a
-         controller may. -->
+    <!-- Rated joint speeds [rad/s] in joint order: 2.175, 2.175, 2.175, 2.175, 2.61, 2.61,
+         2.61 rad/s (Franka's documentation, "Robot and interface specifications", limits in the
+         joint space).
+         MuJoCo does not enforce them; vphri_mj checks every run against them and times a
+         task's segments with them. -->
     <numeric name="max_joint_speed" data="2.175 2.175 2.175 2.175 2.61 2.61 2.61"/>
+    <!-- Joint acceleration limits [rad/s^2]: 15, 7.5, 10, 12.5, 15, 20, 20 (the same page of
+         Franka's documentation). vphri_mj times a task's segments with them. -->
+    <numeric name="max_joint_acceleration" data="15 7.5 10 12.5 15 20 20"/>
   </custom>
 
   <keyframe>

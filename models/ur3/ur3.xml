@@ -129,6 +129,20 @@
     <motor class="size1" name="wrist_3_joint" joint="wrist_3_joint"/>
   </actuator>
 
+  <custom>
+    <!-- Rated joint speeds [rad/s] in joint order: 180, 180, 180, 360, 360, 360 deg/s
+         (Universal Robots, UR3 (CB3) datasheet).
+         Written to 16-17 significant digits (deg x pi/180 to double precision).
+         MuJoCo does not enforce them; vphri_mj checks every run against them and times a
+         task's segments with them. -->
+    <numeric name="max_joint_speed" data="3.141592653589793 3.141592653589793 3.141592653589793 6.283185307179586 6.283185307179586 6.283185307179586"/>
+    <!-- Joint acceleration limits [rad/s^2]: 5 on every joint (Universal_Robots_ROS2_Driver,
+         ur_moveit_config/config/joint_limits.yaml; UR: the robot has no joint acceleration
+         limits of its own, only torque limits, and these were "chosen conservatively" for time
+         parameterisation). vphri_mj times a task's segments with them. -->
+    <numeric name="max_joint_acceleration" data="5 5 5 5 5 5"/>
+  </custom>
+
   <keyframe>
     <!-- home: elbow up, tool pointing down, a common UR working pose. -->
     <key name="home" qpos="0 -1.5708 1.5708 -1.5708 -1.5708 0"/>

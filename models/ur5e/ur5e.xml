@@ -128,9 +128,17 @@
   </actuator>
 
   <custom>
-    <!-- Rated joint speeds [rad/s] in joint order (UR, via Universal_Robots_ROS2_Description
-         config/ur5e/joint_limits.yaml). MuJoCo does not enforce them; a controller may. -->
-    <numeric name="max_joint_speed" data="3.14159265 3.14159265 3.14159265 3.14159265 3.14159265 3.14159265"/>
+    <!-- Rated joint speeds [rad/s] in joint order: 180 deg/s on every joint (UR, via
+         Universal_Robots_ROS2_Description config/ur5e/joint_limits.yaml).
+         Written to 16-17 significant digits (deg x pi/180 to double precision).
+         MuJoCo does not enforce them; vphri_mj checks every run against them and times a
+         task's segments with them. -->
+    <numeric name="max_joint_speed" data="3.141592653589793 3.141592653589793 3.141592653589793 3.141592653589793 3.141592653589793 3.141592653589793"/>
+    <!-- Joint acceleration limits [rad/s^2]: 5 on every joint (Universal_Robots_ROS2_Driver,
+         ur_moveit_config/config/joint_limits.yaml; UR: the robot has no joint acceleration
+         limits of its own, only torque limits, and these were "chosen conservatively" for time
+         parameterisation). vphri_mj times a task's segments with them. -->
+    <numeric name="max_joint_acceleration" data="5 5 5 5 5 5"/>
   </custom>
 
   <keyframe>

@@ -1,0 +1,261 @@
+"""Bring your own robot without traps (issue 20, point 5): a copy of a shipped model runs as it is,
+and a file that cannot give a trustworthy run is refused naming the field, the value and what is
+allowed. The rated speeds and acceleration limits live in the model files; the model's files are
+recorded by their SHA-256 beside every run."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import vphri_mj
+from vphri_mj import assets
+from vphri_mj.errors import ConfigError
+from vphri_mj.provenance import model_record
+from vphri_mj.robots import BUILTIN
+from vphri_mj.scenario_io import load_scenario, scenario_to_toml
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# --- the limits live in the MJCF -------------------------------------------------------------
+
+#: The published ratings, written here from the sources' own units (degrees where they give degrees):
+#: UR3 (CB3) datasheet; Universal_Robots_ROS2_Description config/<robot>/joint_limits.yaml for the
+#: e-Series; Franka's "Robot and interface specifications" for the Panda. Accelerations: 5 rad/s^2 on
+#: every UR joint (Universal_Robots_ROS2_Driver ur_moveit_config joint_limits.yaml); Franka's table.
+RATED_DEG_S = {"ur3": (180, 180, 180, 360, 360, 360), "ur3e": (180, 180, 180, 360, 360, 360),
+               "ur5e": (180,) * 6, "ur10e": (120, 120, 180, 180, 180, 180)}
+PANDA_RAD_S = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
+ACCEL_RAD_S2 = {"ur3": (5.0,) * 6, "ur3e": (5.0,) * 6, "ur5e": (5.0,) * 6, "ur10e": (5.0,) * 6,
+                "panda": (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)}
+
+
+@pytest.mark.parametrize("name", ["ur3", "ur3e", "ur5e", "ur10e", "panda"])
+def test_every_builtin_reads_its_datasheet_limits_from_its_model_file(name):
+    speed = PANDA_RAD_S if name == "panda" else tuple(math.radians(d) for d in RATED_DEG_S[name])
+    for spec in (name, f"{name}/{name}"):  # the scene and the arm alone carry the same tables
+        r = vphri_mj.robot(spec)
+        # The files hold the doubles nearest the ratings (17 significant digits): equal to 1 ulp.
+        assert r.speed_limit == pytest.approx(speed, rel=1e-15, abs=0)
+        assert r.accel_limit == ACCEL_RAD_S2[name]
+    # The numbers are the file's, not code's: the arm's own file has both tables, with their source
+    # in a comment beside them and in the folder's README.md and CHANGELOG.md.
+    text = (assets.models_dir() / name / f"{name}.xml").read_text()
+    assert '<numeric name="max_joint_speed"' in text and '<numeric name="max_joint_acceleration"' in text
+    readme = (assets.models_dir() / name / "README.md").read_text()
+    assert "max_joint_acceleration" in readme and "max_joint_speed" in readme
+    assert "max_joint_acceleration" in (assets.models_dir() / name / "CHANGELOG.md").read_text()
+    assert "speed_limit" not in BUILTIN[name] and "accel_limit" not in BUILTIN[name]
+
+
+# --- a copy of models/ur5e with a 1 kg payload runs as it is ---------------------------------
+
+PAYLOAD = """<site name="attachment_site" size="0.005" rgba="0.9 0.1 0.1 1" group="4"/>
+                  <!-- a 1 kg payload 5 cm beyond the flange: a solid cylinder r 0.04 m, h 0.1 m -->
+                  <body name="payload" pos="0 0 0.05">
+                    <inertial mass="{mass}" pos="0 0 0" diaginertia="0.001233 0.001233 0.0008"/>
+                    <geom class="visual" type="cylinder" size="0.04 0.05"/>
+                  </body>"""
+
+
+def _ur5e_copy(folder: Path, mass: str = "1") -> Path:
+    """models/ur5e/ copied into `folder` (both files; scene.xml includes ur5e.xml) with a payload body
+    under the flange site."""
+    shutil.copytree(assets.models_dir() / "ur5e", folder)
+    arm = folder / "ur5e.xml"
+    text = arm.read_text()
+    site = '<site name="attachment_site" size="0.005" rgba="0.9 0.1 0.1 1" group="4"/>'
+    assert text.count(site) == 1
+    arm.write_text(text.replace(site, PAYLOAD.format(mass=mass)))
+    return folder / "scene.xml"
+
+
+def _scenario(tmp_path: Path, model: str, duration: float = 0.3) -> Path:
+    """The ur5e-A preset on another model file, shortened (its wall is met at about 1.4 s: this
+    is free motion, the PD and the feed-forward carrying the payload)."""
+    text = scenario_to_toml(vphri_mj.preset("ur5e-A")).replace('model = "ur5e"', f'model = "{model}"')
+    text = re.sub(r"^duration = [\d.]+", f"duration = {duration}", text, count=1, flags=re.M)
+    path = tmp_path / "own.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_copy_of_the_ur5e_with_a_payload_is_described_by_its_file(tmp_path):
+    r = vphri_mj.robot(str(_ur5e_copy(tmp_path / "arm")))
+    shipped = vphri_mj.robot("ur5e")
+    assert not r.builtin and r.flange_site == "attachment_site"  # the file's flange, no robot.flange_site
+    assert r.speed_limit == shipped.speed_limit and r.accel_limit == shipped.accel_limit
+    assert r.torque_limit == shipped.torque_limit and r.armature == shipped.armature
+    # UR's link masses 3.761 + 8.058 + 2.846 + 1.37 + 1.3 + 0.365 = 17.700 kg, and the payload's 1 kg.
+    assert r.moving_mass_kg == pytest.approx(17.700 + 1.0, abs=1e-9)
+
+
+#: What a new user writes for their own file: the model, a motion, no wall (free motion); every
+#: per-joint parameter derived from the file (docs/paper-notes.md, "Other robots: derived parameters").
+MINIMAL = """duration = 0.5
+[robot]
+model = "arm/scene.xml"
+[trajectory]
+q0 = [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0]
+qf = [2.2, -1.2, 1.4, -1.57, -1.5708, 0.0]
+[wall]
+enabled = false
+"""
+
+
+def test_a_copy_of_the_ur5e_with_a_payload_runs_end_to_end_through_the_cli(tmp_path):
+    _ur5e_copy(tmp_path / "arm")
+    scenario = tmp_path / "own.toml"
+    scenario.write_text(MINIMAL)
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.run([sys.executable, "-m", "vphri_mj", "run", str(scenario), "--out", str(out)], env=env,
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    # The file's rated speeds reached the run's check: UR's 180 deg/s on every joint.
+    assert summary["rated_joint_speed_rad_s"] == pytest.approx([math.pi] * 6, rel=1e-15)
+    # run.json and scenario.toml record the files' SHA-256, computed here from the files themselves.
+    expected = {name: hashlib.sha256((tmp_path / "arm" / name).read_bytes()).hexdigest()
+                for name in ("scene.xml", "ur5e.xml")}
+    record = json.loads((out / "run.json").read_text())["robot_model"]
+    assert record["model_files"] == expected and record["model_sha256"] == expected["scene.xml"]
+    assert Path(record["model_file"]) == (tmp_path / "arm" / "scene.xml").resolve()
+    header = (out / "scenario.toml").read_text()
+    for name, digest in expected.items():
+        assert f"#   sha256 {digest}  {name}" in header
+    # The record reads back as the same scenario (the hashes are comments).
+    assert tomllib.loads(header)["robot"]["model"] == str((tmp_path / "arm" / "scene.xml").resolve())
+
+
+# --- the model's files by their SHA-256 ------------------------------------------------------
+
+def test_one_byte_of_an_included_file_changes_its_recorded_hash(tmp_path):
+    scene = _ur5e_copy(tmp_path / "arm")
+    first, again = model_record(str(scene)), model_record(str(scene))
+    assert first == again  # the same files, the same record
+    arm = tmp_path / "arm" / "ur5e.xml"
+    data = bytearray(arm.read_bytes())
+    i = data.index(b"ur5e")  # one byte of the comment at the top of the file: Ur5e
+    data[i] = ord("U")
+    arm.write_bytes(bytes(data))
+    changed = model_record(str(scene))
+    assert changed["model_files"]["scene.xml"] == first["model_files"]["scene.xml"] == first["model_sha256"]
+    assert changed["model_files"]["ur5e.xml"] != first["model_files"]["ur5e.xml"]
+    assert changed["model_files"]["ur5e.xml"] == hashlib.sha256(bytes(data)).hexdigest()
+
+
+def test_meshes_and_nested_includes_are_recorded(tmp_path):
+    """MuJoCo resolves an <include> against the top file's folder, then the including file's; a mesh
+    under the compiler's meshdir. Each file the model reads is listed once, with its hash."""
+    (tmp_path / "parts" / "meshes").mkdir(parents=True)
+    # A tetrahedron in Wavefront OBJ: the smallest mesh MuJoCo reads.
+    (tmp_path / "parts" / "meshes" / "tet.obj").write_text(
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    (tmp_path / "parts" / "tool.xml").write_text(
+        '<mujoco><asset><mesh name="tet" file="tet.obj"/></asset></mujoco>')
+    (tmp_path / "parts" / "arm.xml").write_text('<mujoco><include file="tool.xml"/></mujoco>')
+    (tmp_path / "scene.xml").write_text(
+        '<mujoco><compiler meshdir="parts/meshes"/><include file="parts/arm.xml"/>'
+        '<worldbody><geom type="mesh" mesh="tet"/></worldbody></mujoco>')
+    import mujoco
+
+    assert mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml")).nmesh == 1  # MuJoCo finds them all
+    record = model_record(str(tmp_path / "scene.xml"))
+    names = ["scene.xml", "parts/arm.xml", "parts/tool.xml", "parts/meshes/tet.obj"]
+    assert list(record["model_files"]) == names
+    for name in names:
+        assert record["model_files"][name] == hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
+
+
+# --- what a file cannot be: refusals naming the field, the value and what is allowed ---------
+
+def test_a_payload_with_a_negative_or_zero_mass_is_refused(tmp_path):
+    """MuJoCo loads <inertial mass="-1"> on a body welded to a moving link as 0 kg (checked on 4.0.1):
+    the payload would vanish from the impact. Refused, naming the body and the value."""
+    import mujoco
+
+    for i, mass in enumerate(("-1", "0")):
+        scene = _ur5e_copy(tmp_path / f"arm{i}", mass=mass)
+        model = mujoco.MjModel.from_xml_path(str(scene))
+        assert model.body("payload").mass[0] == 0.0  # what MuJoCo alone would simulate
+        with pytest.raises(ConfigError, match=rf"robot.model: body 'payload' of the robot of scene.xml moves with "
+                                              rf"the arm and its <inertial> gives mass = {mass} kg; a moving body's "
+                                              r"mass must be > 0 kg"):
+            vphri_mj.robot(str(scene))
+
+
+def test_a_negative_inertia_and_a_massless_colliding_payload_are_refused(tmp_path):
+    scene = _ur5e_copy(tmp_path / "neg")
+    arm = tmp_path / "neg" / "ur5e.xml"
+    arm.write_text(arm.read_text().replace('diaginertia="0.001233 0.001233 0.0008"',
+                                           'diaginertia="-0.001 0.001233 0.0008"'))
+    with pytest.raises(ConfigError, match=r"body 'payload' .* gives diaginertia = -0.001 0.001233 0.0008 kg m\^2; "
+                                          r"an inertia must be positive semi-definite"):
+        vphri_mj.robot(str(scene))
+    # A payload drawn with the model's collision class (density 0) and no <inertial>: 0 kg that hits.
+    scene = _ur5e_copy(tmp_path / "massless")
+    arm = tmp_path / "massless" / "ur5e.xml"
+    text = re.sub(r'<inertial mass="1"[^>]*/>\n\s*<geom class="visual"', '<geom class="collision"', arm.read_text())
+    arm.write_text(text)
+    with pytest.raises(ConfigError, match="body 'payload' of the robot of scene.xml moves with the arm and takes "
+                                          "contacts, but its mass is 0 kg"):
+        vphri_mj.robot(str(scene))
+
+
+def test_a_file_without_armature_says_what_to_set(tmp_path):
+    _ur5e_copy(tmp_path / "arm")
+    arm = tmp_path / "arm" / "ur5e.xml"
+    arm.write_text(arm.read_text().replace('<joint armature="0.1"/>', '<joint armature="0"/>'))
+    scenario = _scenario(tmp_path, "arm/scene.xml")
+    text = scenario.read_text()
+    text = re.sub(r"^armature = .*\n", "", text, count=1, flags=re.M)  # the preset's robot.armature
+    scenario.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_scenario(scenario)
+    message = str(err.value)
+    assert ("robot.armature: unset, and the robot of scene.xml gives joints wrist_1_joint, wrist_2_joint, "
+            "wrist_3_joint armature = 0 kg m^2") in message
+    assert "armature = J_rotor x N^2 [kg m^2]" in message and "[robot] armature" in message
+    # Given in the scenario, the file's zeros are not used: it loads.
+    scenario.write_text(text.replace("[robot]\n", "[robot]\narmature = [0.4, 0.4, 0.4, 0.1, 0.1, 0.1]\n"))
+    assert load_scenario(scenario).robot.armature == (0.4, 0.4, 0.4, 0.1, 0.1, 0.1)
+
+
+def test_limit_tables_of_the_wrong_length_or_sign_are_refused(tmp_path):
+    scene = _ur5e_copy(tmp_path / "arm")
+    arm = tmp_path / "arm" / "ur5e.xml"
+    text = arm.read_text()
+    arm.write_text(text.replace('<numeric name="max_joint_acceleration" data="5 5 5 5 5 5"/>',
+                                '<numeric name="max_joint_acceleration" data="5 5 5 5 5"/>'))
+    with pytest.raises(ConfigError, match=r'robot.model: <numeric name="max_joint_acceleration"> of the robot of '
+                                          r"scene.xml has 5 values; expected 6 \[rad/s\^2\], one per joint of "
+                                          r"robot.joints \(shoulder_pan_joint, "):
+        vphri_mj.robot(str(scene))
+    arm.write_text(text.replace('<numeric name="max_joint_acceleration" data="5 5 5 5 5 5"/>',
+                                '<numeric name="max_joint_acceleration" data="5 5 5 5 5 -5"/>'))
+    with pytest.raises(ConfigError, match=r"is \[5.0, 5.0, 5.0, 5.0, 5.0, -5.0\]; every value must be a finite "
+                                          r"number > 0 \[rad/s\^2\]"):
+        vphri_mj.robot(str(scene))
+
+
+def test_a_file_with_no_flange_site_still_gets_the_message_that_names_the_field(tmp_path):
+    scene = _ur5e_copy(tmp_path / "arm")
+    arm = tmp_path / "arm" / "ur5e.xml"
+    arm.write_text(arm.read_text().replace('name="attachment_site"', 'name="tool0"'))
+    r = vphri_mj.robot(str(scene))
+    assert r.flange_site is None  # no attachment_site: no flange unless robot.flange_site names one
+    assert vphri_mj.robot(str(scene), flange_site="tool0").flange_site == "tool0"
+    with pytest.raises(ConfigError, match=r"robot.flange_site: the robot of scene.xml has no site 'tool1'; did "
+                                          r"you mean 'tool0'\?"):
+        vphri_mj.robot(str(scene), flange_site="tool1")
