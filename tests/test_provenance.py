@@ -1,13 +1,14 @@
 """Every result says what produced it: scenario.toml reproduces summary.json, run.json names the
 versions and the command, --set overrides are validated and recorded (issue 11, section 2)."""
 
+import hashlib
 import json
 import tomllib
 
 import numpy as np
 import pytest
 
-from vphri_mj import cli
+from vphri_mj import assets, cli
 
 #: Through the first contact (1.08 s) of the paper scenario, short enough for the fast tier.
 SHORT = ["--set", "duration=1.15"]
@@ -31,6 +32,19 @@ def test_run_json_names_what_produced_the_result(first_run):
     assert info["mujoco_version"].startswith("4.0")
     # Run from a checkout, the commit is recorded (a 40-digit hash); from a wheel it is null.
     assert info["git_commit"] is None or len(info["git_commit"]) == 40
+
+
+def test_run_json_and_scenario_toml_record_the_model_files_by_their_sha256(first_run):
+    """The UR3's scene and the arm it includes, hashed here from the files themselves (issue 20)."""
+    folder = assets.models_dir() / "ur3"
+    expected = {name: hashlib.sha256((folder / name).read_bytes()).hexdigest() for name in ("scene.xml", "ur3.xml")}
+    record = json.loads((first_run / "run.json").read_text())["robot_model"]
+    assert record == {"model_file": str((folder / "scene.xml").resolve()), "model_sha256": expected["scene.xml"],
+                      "model_files": expected}
+    header = (first_run / "scenario.toml").read_text().split("\nname = ")[0]
+    # A built-in model is named from models/, so the record is the same in every checkout.
+    assert "# robot.model file: models/ur3/scene.xml," in header
+    assert all(f"#   sha256 {digest}  {name}" in header for name, digest in expected.items())
 
 
 def test_scenario_toml_reproduces_the_summary_exactly(first_run, tmp_path):

@@ -4,8 +4,9 @@ Kinematics: UR's standard DH ("DH parameters for calculations of kinematics and 
 Franka's modified DH ("Robot and interface specifications", flange 0.107 m beyond joint 7).
 Dynamics: UR's link masses and centres of mass (standard-DH link frames); Gaz et al., IEEE RA-L 4(4)
 2019, supplementary Tables VIII and IX (modified-DH link frames). Limits: UR's rated torques and
-speeds as listed in Universal_Robots_ROS2_Description config/<robot>/joint_limits.yaml; Franka's
-joint position, speed and torque limits. None of the model files' numbers is read back to build an
+speeds as listed in Universal_Robots_ROS2_Description config/<robot>/joint_limits.yaml, UR's 5 rad/s^2
+acceleration limits of Universal_Robots_ROS2_Driver's ur_moveit_config joint_limits.yaml; Franka's
+joint position, speed, acceleration and torque limits. None of the model files' numbers is read back to build an
 expected value: every expectation comes from the tables below and the DH formulas in this file.
 """
 
@@ -63,6 +64,7 @@ class Robot:
     com: tuple  # [m] per link, in its DH link frame
     torque: tuple  # [Nm] rated torque per joint
     speed: tuple  # [rad/s] rated speed per joint
+    accel: tuple  # [rad/s^2] acceleration limit per joint
     ranges: tuple  # [rad] (lo, hi) per joint, None = unlimited
     joints: tuple
     links: tuple
@@ -104,6 +106,7 @@ ROBOTS = {
         mass=(1.98, 3.4445, 1.437, 0.871, 0.805, 0.261),
         com=((0, -0.02, 0), (0.13, 0, 0.1157), (0.05, 0, 0.0238), (0, 0, 0.01), (0, 0, 0.01), (0, 0, -0.02)),
         torque=(54, 54, 28, 9, 9, 9), speed=tuple(v * DEG for v in (180, 180, 180, 360, 360, 360)),
+        accel=(5.0,) * 6,
         ranges=(TWO_PI,) * 5 + (None,),  # UR3e: wrist 3 turns without limit
         joints=UR_JOINTS, links=UR_LINKS, home=UR_HOME, cylinder_radius=0.075),
     "ur5e": Robot(
@@ -114,6 +117,7 @@ ROBOTS = {
         com=((0, -0.02561, 0.00193), (0.2125, 0, 0.11336), (0.15, 0, 0.0265), (0, -0.0018, 0.01634),
              (0, 0.0018, 0.01634), (0, 0, -0.001159)),
         torque=(150, 150, 150, 28, 28, 28), speed=(180 * DEG,) * 6,
+        accel=(5.0,) * 6,
         ranges=(TWO_PI,) * 6, joints=UR_JOINTS, links=UR_LINKS, home=UR_HOME, cylinder_radius=0.06),
     "ur10e": Robot(
         "ur10e", "standard",
@@ -123,6 +127,7 @@ ROBOTS = {
         com=((0.021, 0, 0.027), (0.38, 0, 0.158), (0.24, 0, 0.068), (0, 0.007, 0.018), (0, 0.007, 0.018),
              (0, 0, -0.026)),
         torque=(330, 330, 150, 54, 54, 54), speed=tuple(v * DEG for v in (120, 120, 180, 180, 180, 180)),
+        accel=(5.0,) * 6,
         ranges=(TWO_PI,) * 6, joints=UR_JOINTS, links=UR_LINKS, home=UR_HOME, cylinder_radius=0.075),
     "panda": Robot(
         "panda", "modified",
@@ -141,6 +146,7 @@ ROBOTS = {
                  (1.9640e-03, 1.0900e-04, -1.1580e-03, 4.3540e-03, 3.4100e-04, 5.4330e-03),
                  (1.2516e-02, -4.2800e-04, -1.1960e-03, 1.0027e-02, -7.4100e-04, 4.8150e-03)),
         torque=(87, 87, 87, 87, 12, 12, 12), speed=(2.175,) * 4 + (2.61,) * 3,
+        accel=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
         ranges=((-2.8973, 2.8973), (-1.7628, 1.7628), (-2.8973, 2.8973), (-3.0718, -0.0698), (-2.8973, 2.8973),
                 (-0.0175, 3.7525), (-2.8973, 2.8973)),
         joints=tuple(f"joint{i}" for i in range(1, 8)), links=tuple(f"link{i}" for i in range(1, 8)),
@@ -305,8 +311,9 @@ def test_joint_torque_and_speed_limits_are_published_ones(robot):
         np.testing.assert_array_equal(model.actuator_ctrlrange[act], [-tau, tau])
         np.testing.assert_array_equal(model.actuator_forcerange[act], [-tau, tau])
     speed = model.numeric("max_joint_speed").data
-    # Speeds in rad/s to 8 significant digits in the MJCF.
-    np.testing.assert_allclose(speed, spec.speed, rtol=1e-7)
+    # Speeds in rad/s to 17 significant digits in the MJCF: the doubles of the ratings.
+    np.testing.assert_allclose(speed, spec.speed, rtol=1e-15)
+    np.testing.assert_array_equal(model.numeric("max_joint_acceleration").data, spec.accel)
     assert model.nu == len(spec.joints) == model.njnt
 
 

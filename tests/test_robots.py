@@ -67,8 +67,9 @@ def test_the_registry_agrees_with_the_model_files_and_their_readmes():
         quoted = re.search(r"([\d.]+(?:, [\d.]+)+) Nm", dict(r.sources)["torque_limit"]).group(1)
         assert r.torque_limit == tuple(float(v) for v in quoted.split(", "))
         assert r.reach_m > 0.4 and r.payload_kg >= 3.0 and 0 < r.moving_mass_kg < r.weight_kg
-        if r.name != "ur3":  # the newer models carry UR's / Franka's speed table as a <numeric>
-            np.testing.assert_allclose(r.speed_limit, _numeric(model, "max_joint_speed"), rtol=1e-8)
+        # The speed and acceleration tables are the file's <numeric>s, read as they are (no code holds them).
+        assert r.speed_limit == tuple(_numeric(model, "max_joint_speed"))
+        assert r.accel_limit == tuple(_numeric(model, "max_joint_acceleration"))
     # The UR3 (CB3) datasheet: 180 deg/s on base, shoulder and elbow, 360 deg/s on the wrists.
     assert vphri_mj.robot("ur3").speed_limit == pytest.approx((math.pi,) * 3 + (2 * math.pi,) * 3)
     # Moving masses against the READMEs' sums of link masses: UR3 2.0 + 3.42 + 1.26 + 0.8 + 0.8 + 0.35 kg;
