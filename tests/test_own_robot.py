@@ -23,7 +23,7 @@ from vphri_mj import assets
 from vphri_mj.errors import ConfigError
 from vphri_mj.provenance import model_record
 from vphri_mj.robots import BUILTIN
-from vphri_mj.scenario_io import load_scenario, scenario_to_toml
+from vphri_mj.scenario_io import load_scenario, scenario_from_dict, scenario_to_toml
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -230,6 +230,23 @@ def test_a_file_without_armature_says_what_to_set(tmp_path):
     # Given in the scenario, the file's zeros are not used: it loads.
     scenario.write_text(text.replace("[robot]\n", "[robot]\narmature = [0.4, 0.4, 0.4, 0.1, 0.1, 0.1]\n"))
     assert load_scenario(scenario).robot.armature == (0.4, 0.4, 0.4, 0.1, 0.1, 0.1)
+
+
+def test_a_zero_armature_given_for_case_b_is_refused_not_floored(tmp_path):
+    """Case B's virtual rotor takes robot.armature; a 0 there became a 1e-6 kg m^2 rotor (the floor in
+    ScenarioConfig.rotor_inertia) and then a stability refusal that spoke of the gains."""
+    doc = {"case": "B", "robot": {"model": "ur5e", "armature": [0.4, 0.4, 0.4, 0.1, 0.1, 0.0]},
+           "trajectory": {"q0": [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0], "qf": [1.2, -1.2, 1.4, -1.97, -1.5708, 0.0]},
+           "wall": {"enabled": False}}
+    with pytest.raises(ConfigError, match=r"robot.armature: \[0.4, 0.4, 0.4, 0.1, 0.1, 0.0\] \[kg m\^2\] is 0 on "
+                                          r"wrist_3_joint, and case B's virtual rotor takes its inertia from it; give "
+                                          r"a value > 0 \(J_rotor x N\^2\), or joint.rotor_inertia"):
+        scenario_from_dict(doc)
+    doc["joint"] = {"rotor_inertia": [0.4, 0.4, 0.4, 0.1, 0.1, 0.1]}  # the rotor given apart: the link keeps 0
+    assert scenario_from_dict(doc).rotor_inertia() == (0.4, 0.4, 0.4, 0.1, 0.1, 0.1)
+    doc = {**doc, "case": "A"}
+    del doc["joint"]  # case A: no virtual rotor; a zero armature is the user's stated drive
+    assert scenario_from_dict(doc).robot.armature[-1] == 0.0
 
 
 def test_limit_tables_of_the_wrong_length_or_sign_are_refused(tmp_path):

@@ -497,6 +497,12 @@ def derived(r: Robot, cfg, values: dict) -> dict:
                 f"([robot] armature = one value > 0 per joint of {', '.join(r.joints)}); it sets how much of the "
                 "motor's inertia hits in case A and the virtual rotor's inertia in case B")
         out["robot.armature"] = r.armature
+    if cfg.flexible and out["joint.rotor_inertia"] is None:  # the virtual rotor is the armature
+        zero = [j for j, a in zip(r.joints, out["robot.armature"], strict=True) if not a > 0]
+        if zero:  # ScenarioConfig.rotor_inertia would floor it at 1e-6 kg m^2: a rotor no PD can hold
+            raise ConfigError(f"robot.armature: {list(out['robot.armature'])} [kg m^2] is 0 on {', '.join(zero)}, "
+                              f"and case {cfg.case}'s virtual rotor takes its inertia from it; give a value > 0 "
+                              "(J_rotor x N^2), or joint.rotor_inertia")
     ur3 = r.builtin and r.name == "ur3" and r.joints == UR_JOINTS
     if out["joint.kmax"] is None:
         if ur3:
