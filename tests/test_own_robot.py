@@ -266,6 +266,18 @@ def test_limit_tables_of_the_wrong_length_or_sign_are_refused(tmp_path):
         vphri_mj.robot(str(scene))
 
 
+def test_a_task_on_a_file_without_an_acceleration_table_says_what_to_add(tmp_path):
+    scene = _ur5e_copy(tmp_path / "arm")
+    arm = tmp_path / "arm" / "ur5e.xml"
+    arm.write_text(arm.read_text().replace('<numeric name="max_joint_acceleration" data="5 5 5 5 5 5"/>', ""))
+    assert vphri_mj.robot(str(scene)).accel_limit is None
+    text = scenario_to_toml(vphri_mj.preset("ur5e-pick-place-A")).replace('model = "ur5e"', 'model = "arm/scene.xml"')
+    (tmp_path / "task.toml").write_text(text)
+    with pytest.raises(ConfigError, match=r'task: the robot of scene.xml has no max_joint_acceleration table; .* '
+                                          r'<numeric name="max_joint_acceleration" data="..."/>, 6 values > 0 each'):
+        load_scenario(tmp_path / "task.toml")
+
+
 def test_a_file_with_no_flange_site_still_gets_the_message_that_names_the_field(tmp_path):
     scene = _ur5e_copy(tmp_path / "arm")
     arm = tmp_path / "arm" / "ur5e.xml"

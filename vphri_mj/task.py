@@ -199,11 +199,15 @@ def peaks(order: int) -> tuple[float, float]:
 
 
 def limits(r) -> tuple[np.ndarray, np.ndarray]:
-    """The robot's joint speed [rad/s] and acceleration [rad/s^2] limits (robots.py)."""
+    """The robot's joint speed [rad/s] and acceleration [rad/s^2] limits (the model file's tables: robots.py)."""
     if r.speed_limit is None or r.accel_limit is None:
-        raise ConfigError(f"task: the {r.name} has no joint speed and acceleration limits (robots.py; a file's "
-                          "<numeric name='max_joint_speed'> and 'max_joint_acceleration'); a task needs them to "
-                          "time its segments")
+        missing = [n for n, v in (("max_joint_speed", r.speed_limit), ("max_joint_acceleration", r.accel_limit))
+                   if v is None]
+        raise ConfigError(f"task: the robot of {r.path.name} has no {' and no '.join(missing)} table; a task times "
+                          "its segments with the rated joint speeds [rad/s] and acceleration limits [rad/s^2]: give "
+                          f"the file <custom><numeric name=\"max_joint_speed\" data=\"...\"/> and <numeric "
+                          f"name=\"max_joint_acceleration\" data=\"...\"/>, {r.n} values > 0 each, one per joint of "
+                          f"robot.joints ({', '.join(r.joints)})")
     return np.asarray(r.speed_limit, float), np.asarray(r.accel_limit, float)
 
 
