@@ -117,13 +117,13 @@ class Robot:
     builtin: bool
     description: str
     joints: tuple[str, ...]
-    flange_site: str | None
+    flange_site: str | None  # robot.flange_site, else the model's attachment_site; None: the model has neither
     torque_limit: tuple[float, ...]  # [Nm], the actuators' force ranges (or control ranges)
     armature: tuple[float, ...]  # the model's joint armature [kg m^2]
     joint_range: tuple[tuple[float, float] | None, ...]  # [rad]; None: an unlimited joint
     moving_mass_kg: float  # the masses of the bodies that move with the joints [kg]
-    speed_limit: tuple[float, ...] | None = None  # rated joint speeds [rad/s]; None: unknown
-    accel_limit: tuple[float, ...] | None = None  # joint acceleration limits [rad/s^2]; None: unknown
+    speed_limit: tuple[float, ...] | None = None  # rated joint speeds [rad/s] (max_joint_speed); None: no table
+    accel_limit: tuple[float, ...] | None = None  # acceleration limits [rad/s^2] (max_joint_acceleration); None: none
     reach_m: float | None = None
     payload_kg: float | None = None
     weight_kg: float | None = None
