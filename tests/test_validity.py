@@ -191,3 +191,10 @@ def test_a_diverged_run_is_invalid_and_a_sweep_row_says_so():
     row = work(("r2", {}, dataclasses.replace(vphri_mj.preset("paper-A"), duration=1.2)))
     assert row["status"] == "ok" and row["valid"] is True and row["invalid_reason"] == ""
     assert row["within_limits"] is True and row["verdict"].startswith("within the limits")
+
+
+def test_a_robot_without_rated_speeds_gets_no_verdict():
+    out = validity.check(_cfg(), _recording(), [_part()], {"peak_joint_speed_rad_s": [1.0, 2.0],
+                                                            "rated_joint_speed_rad_s": None})
+    assert not out["valid"] and out["invalid_reasons"][0].startswith("joint speed: the robot's rated joint speeds "
+                                                                     "are unknown")

@@ -156,7 +156,9 @@ def reproduce(out: str | os.PathLike, video: bool = True, camera: str = "overvie
             write_video(tmp / "compare.mp4", frames, fps_out)
             written["compare.mp4"] = out / "compare.mp4"
         info = provenance.run_info(started_at=started, wall_time_s=time.perf_counter() - t0,
-                                   scenarios={name: r.config.name for name, r in results.items()})
+                                   scenarios={name: r.config.name for name, r in results.items()},
+                                   robot_models={m: provenance.model_record(m)
+                                                 for m in sorted({r.config.model for r in results.values()})})
         atomic_write_text(tmp / "run.json", json.dumps(info, indent=2) + "\n")
         written["run.json"] = out / "run.json"
     a, b = combined["A"], combined["B"]

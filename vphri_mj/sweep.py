@@ -956,7 +956,7 @@ def run_sweep(sweep: SweepConfig, out: str | os.PathLike, workers: int | None = 
 
 
 def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, command, intr) -> dict:
-    from .provenance import now, run_info
+    from .provenance import model_record, now, run_info
 
     plan = validate(sweep)
     param_keys = list(dict.fromkeys(k for _, p, _ in plan for k in p))
@@ -988,7 +988,8 @@ def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, comm
     session = run_info(started_at=now(), wall_time_s=0.0, forced=False, command=command, sweep=sweep.name,
                        workers=None if scheduler else (workers or _default_workers()), scheduler=scheduler,
                        max_runs=max_runs, runs_planned=len(plan), runs_done_before=len(existing),
-                       runs_done=0, runs_failed=0, status="running")
+                       runs_done=0, runs_failed=0, status="running",
+                       robot_models={m: model_record(m) for m in sorted({cfg.model for _, _, cfg in plan})})
     previous = _sessions(out) if resume else []  # run.json keeps a record of every session
     counts = {"done": 0, "failed": 0}
     interrupted, finished, rows, report_paths, failure = False, False, [], {}, None

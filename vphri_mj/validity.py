@@ -6,8 +6,9 @@ A run is invalid, and its ISO/TS 15066 verdict withheld ("no verdict"), when any
 
 - ``diverged``: the simulation became unstable (a SimulationError; its recording stops there).
 - ``joint speed``: a joint moved faster than its rated speed (robots.Robot.speed_limit, the
-  datasheets) x ``speed_over_rated``: a real arm's drives and safety system cannot produce that
-  motion, whatever made the simulated arm do it.
+  model file's max_joint_speed, from the datasheets) x ``speed_over_rated``: a real arm's drives and
+  safety system cannot produce that motion, whatever made the simulated arm do it. A robot without
+  rated speeds gets no verdict either: none of its motions can be vouched for.
 - ``torque saturation``: the joint torque was held at the motor's limit for more than
   ``saturated_share`` of the time in contact: the outcome then rests on the torque rating treated
   as a hard clip, not on the controller under test.
@@ -44,7 +45,10 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
     if failure is not None:
         reasons.append(f"diverged: {failure}")
     rated = speed.get("rated_joint_speed_rad_s")
-    if rated is not None:
+    if rated is None:  # a user's MJCF without a rating: no motion of it can be vouched for
+        reasons.append("joint speed: the robot's rated joint speeds are unknown (give the model a <numeric "
+                       "name=\"max_joint_speed\"> with one value per joint [rad/s])")
+    else:
         peak = np.asarray(speed["peak_joint_speed_rad_s"], float)
         ratio = peak / np.asarray(rated, float)
         over = [j for j in range(ratio.size) if ratio[j] > v.speed_over_rated]
