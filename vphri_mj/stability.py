@@ -28,6 +28,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .loop import MAX_QACC, MAX_SPEED  # the loop's own limits: what made it stop
+from .robots import robot
 
 log = logging.getLogger(__name__)
 
@@ -42,11 +43,12 @@ def largest_stable_dt(omega: float, rate: float = 0.0) -> float:
     return STABLE / rate
 
 
-def modes(scenario) -> list[dict]:
-    """Each explicit mode: what it is, its omega [rad/s], omega dt, and the largest stable dt [s]."""
+def modes(scenario, q: np.ndarray | None = None) -> list[dict]:
+    """Each explicit mode at the joint angles q [rad] (default: the start, cfg.trajectory.q0): what it
+    is, its omega [rad/s], omega dt, and the largest stable dt [s]."""
     cfg, plant, joint = scenario.cfg, scenario.plant, scenario.joint
     m, d = plant.model, mujoco.MjData(plant.model)
-    d.qpos[plant.qpos_idx] = cfg.trajectory.q0
+    d.qpos[plant.qpos_idx] = cfg.trajectory.q0 if q is None else q
     mujoco.mj_forward(m, d)
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
@@ -133,9 +135,38 @@ def check(scenario) -> list[dict]:
     return found
 
 
+def runaway(scenario, rec, step: int) -> list[dict]:
+    """What ran away before `step`, in the order it did, read from the recording: per joint the first
+    step at which its link or its rotor ran faster than the robot's rated speed (what no real arm
+    does; the loop's MAX_SPEED for a robot without ratings), and, with a virtual joint, at which its
+    deflection passed the one where the spring's torque K(d) d is largest (beyond it the torque falls
+    as the deflection grows: the spring lets the link go). Each: {joint, what, step, t_s, value, limit}."""
+    plant, cfg = scenario.plant, scenario.cfg
+    names, n, end = plant.joint_names, plant.n, min(step + 1, rec.length)
+    rated = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site).speed_limit
+    rated = np.full(n, MAX_SPEED) if rated is None else np.asarray(rated, float)
+    watched = [("link speed", rec["qd"][:end], rated, "rad/s"), ("rotor speed", rec["theta_dot"][:end], rated, "rad/s")]
+    if scenario.joint.flexible:
+        watched.append(("deflection", rec["deflection"][:end], scenario.joint.capacity_deflection(), "rad"))
+    events = []
+    for what, values, limit, unit in watched:
+        if what == "rotor speed" and not scenario.joint.flexible:
+            continue  # case A has no rotor of its own: the recorded rotor is the link
+        for j in range(n):
+            over = np.flatnonzero(~(np.abs(values[:, j]) <= limit[j]))  # NaN counts as over
+            if over.size:
+                k = int(over[0])
+                events.append({"joint": names[j], "what": what, "step": k, "t_s": k * cfg.timestep,
+                               "value": float(values[k, j]), "limit": float(limit[j]), "unit": unit})
+    return sorted(events, key=lambda e: (e["step"], e["what"] != "link speed"))
+
+
 def diagnose(scenario, rec, step: int) -> str:
-    """Which joint or contact exploded at `step`, and the probable cause with a remedy."""
-    plant = scenario.plant
+    """Which joint ran away first at the failure at `step` (from the recording), what drove it, and
+    only the remedies that would change the outcome: a timestep only if an explicit mode is unstable
+    at the run's timestep (at the start or where the runaway began); otherwise what the runaway
+    itself shows (a virtual spring that let go, a link left without its motor's inertia)."""
+    plant, dt = scenario.plant, scenario.cfg.timestep
     d, names, rotor = plant.data, plant.joint_names, scenario.components.spring[1]
     parts = []
     checks = (("link speed", d.qvel[plant.dof_idx], MAX_SPEED), ("link acceleration", d.qacc[plant.dof_idx], MAX_QACC),
@@ -148,9 +179,62 @@ def diagnose(scenario, rec, step: int) -> str:
     if not np.isfinite(force):
         parts.append(f"contact force {force}")
     what = "; ".join(parts) or "a non-finite state"
-    worst = max(modes(scenario), key=lambda x: x["omega_dt"], default=None)
+    head = f"the simulation became unstable at t = {step * dt:.4f} s (step {step}): {what}."
+    events = runaway(scenario, rec, step)
+    first = events[0] if events else None
+    story = ""
+    if first is not None:
+        touched = np.flatnonzero(np.asarray(rec["contact_force_norm"][: first["step"] + 1]) > 0)
+        when = (f", {first['t_s'] - touched[0] * dt:.3g} s after the arm first touched {_part_names(scenario)} "
+                f"(t = {touched[0] * dt:.4g} s)") if touched.size else ", in free motion (no contact before it)"
+        story = f" It began at {first['joint']}: {_event(first)} at t = {first['t_s']:.4g} s{when}."
+        later = events[1:5]  # each joint's first crossing of each bound, in time order
+        if later:
+            story += " Then " + "; ".join(f"{e['joint']}: {_event(e)} at {e['t_s']:.4g} s" for e in later) + "."
+    # A numerical instability only if a mode is unstable at this timestep, at the start or where it began.
+    onset = first["step"] if first is not None else step
+    found = [(mo, "the start") for mo in modes(scenario)]
+    found += [(mo, f"t = {onset * dt:.4g} s") for mo in modes(scenario, rec["q"][onset])]
+    worst, where = max(found, key=lambda x: x[0]["omega_dt"], default=(None, ""))
+    if worst is not None and worst["omega_dt"] >= STABLE:
+        return (f"{head}{story} Probable cause: the {worst['mode']} is numerically unstable at this timestep "
+                f"(stability number {worst['omega_dt']:.3g} >= {STABLE} at {where}). Remedy: timestep <= "
+                f"{worst['max_stable_dt_s']:.3g} s (now {dt:g} s), or a softer spring, wall or gain.")
     cause = ""
     if worst is not None:
-        cause = (f" Probable cause: the {worst['mode']} (omega dt = {worst['omega_dt']:.3g}; stable below 2). "
-                 f"Remedy: timestep <= {worst['max_stable_dt_s']:.3g} s, or a softer spring, wall or gain.")
-    return f"the simulation became unstable at t = {step * scenario.cfg.timestep:.4f} s (step {step}): {what}.{cause}"
+        cause = (f" Not a timestep problem: every explicit mode is stable at dt = {dt:g} s (largest stability number "
+                 f"{worst['omega_dt']:.3g} < {STABLE}, the {worst['mode']}, at {where}); a smaller timestep integrates "
+                 "the same runaway.")
+    return head + story + cause + _physical_remedy(scenario, events)
+
+
+def _part_names(scenario) -> str:
+    """The body parts, as a reader knows them: 'the hand (the wall)', or the [[body]] tables' names."""
+    parts = scenario.wall.parts
+    if not parts:
+        return "the wall"
+    return ", ".join(f"the {p.cfg.body_region.replace('_', ' ')} ({p.name})" for p in parts)
+
+
+def _event(e: dict) -> str:
+    if e["what"] == "deflection":
+        return (f"its virtual spring let go (deflection {e['value']:.3g} rad past {e['limit']:.3g} rad, where its "
+                "torque K(d) d is largest)")
+    return f"{e['what']} {e['value']:.3g} {e['unit']}, over its rated {e['limit']:.3g}"
+
+
+def _physical_remedy(scenario, events: list[dict]) -> str:
+    """What the runaway shows and what would change it; nothing for a runaway without a known cure."""
+    if not events or not scenario.joint.flexible:
+        return ""
+    names = scenario.plant.joint_names
+    light = [e["joint"] for e in events if e["what"] != "rotor speed" and
+             scenario.armature[names.index(e["joint"])] <= 0]
+    light = list(dict.fromkeys(light))
+    if scenario.cfg.armature_behind_spring and light:
+        which = "every link" if len(light) == len(names) else f"the links of {', '.join(light)}"
+        return (f" Probable cause: case B moves every motor's inertia behind the virtual spring (Eq. 8-9), which "
+                f"leaves {which} with no armature (robot.link_armature = 0): the "
+                "contact knocks those light links to speeds the spring cannot hold. Remedy: keep the motor inertia on "
+                "the links (case = \"B-physical\", what a geared arm has, or robot.link_armature > 0 on those joints).")
+    return ""

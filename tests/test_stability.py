@@ -1,0 +1,67 @@
+"""The diagnosis of a failed run (vphri_mj.stability.diagnose), on a real diverging run.
+
+ur3-pick-place-B at 0.3 of the joint limits (a built-in risk map's clamped hand, case B) diverges:
+the arm touches the hand at 6.24 s, the light links (case B leaves them no armature) are knocked
+past their rated speeds, the wrist springs let go, and at 7.315 s wrist_2 spins at -108 rad/s, past
+the loop's 100 rad/s. Every explicit mode is stable at its 1 ms timestep (stability number 0.3): the
+old diagnosis blamed the worst mode at the start and offered a timestep the run already met.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj import stability
+from vphri_mj.errors import SimulationError
+from vphri_mj.robots import robot
+from vphri_mj.scenario_io import load_scenario
+from vphri_mj.simulation import Scenario
+
+DIVERGES = {"task.speed_scale": 0.3, "duration": 7.5}  # the failure comes at 7.315 s
+
+
+@pytest.fixture(scope="module")
+def failure():
+    cfg = load_scenario("ur3-pick-place-B", DIVERGES)
+    with pytest.raises(SimulationError) as info:
+        vphri_mj.simulate(cfg)
+    return cfg, info.value
+
+
+def test_the_diagnosis_names_the_joint_that_ran_away_first(failure):
+    cfg, exc = failure
+    rec = exc.recording
+    # Independently of the diagnosis: the first joint whose link ran faster than its UR3 rating
+    # (180 deg/s for the base, shoulder and elbow, 360 deg/s for the wrists).
+    rated = np.radians([180, 180, 180, 360, 360, 360])
+    assert np.allclose(robot("ur3").speed_limit, rated)
+    over = np.abs(rec["qd"]) > rated
+    first_step = [int(np.argmax(over[:, j])) if over[:, j].any() else np.inf for j in range(6)]
+    first = rec.joint_names[int(np.argmin(first_step))]
+    message = str(exc)
+    assert f"It began at {first}:" in message, message
+    # It began after the arm touched the hand, which the message says.
+    touched = int(np.argmax(rec["contact_force_norm"] > 0))
+    assert 0 < touched <= min(first_step)
+    assert "after the arm first touched the hand" in message
+
+
+def test_no_remedy_the_run_already_satisfies(failure):
+    cfg, exc = failure
+    worst = max(stability.modes(Scenario(cfg)), key=lambda m: m["omega_dt"])
+    assert worst["omega_dt"] < stability.STABLE  # every explicit mode is stable at 1 ms
+    assert worst["max_stable_dt_s"] > cfg.timestep
+    message = str(exc)
+    assert "timestep <=" not in message and "Not a timestep problem" in message, message
+    assert 'case = "B-physical"' in message
+
+
+def test_the_offered_remedy_changes_the_outcome(failure):
+    """The motor inertia kept on the links (B-physical) runs the same task to its end."""
+    cfg, _ = failure
+    result = vphri_mj.simulate(load_scenario("ur3-pick-place-B", {**DIVERGES, "case": "B-physical"}))
+    assert result.recording.length == result.config.n_steps
+    # The runaway is gone: every joint stays within a few times its rating, far from the loop's 100 rad/s.
+    assert np.max(np.abs(result.recording["qd"])) < 0.2 * stability.MAX_SPEED
