@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import vphri_mj
@@ -207,6 +207,8 @@ def test_preset_names_are_names(capsys):
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(key=st.sampled_from(["name", "model", "case", "wall.body_region", "description"]) | st.text(max_size=20),
        value=NAMES)
+@example(key="robot.model", value="~0")  # the home of a user "0" who does not exist: a ConfigError, not a crash
+@example(key="model", value="~0/arm.xml")
 def test_no_set_override_writes_outside_the_output_root(tmp_path_factory, key, value):
     root = tmp_path_factory.mktemp("root")
     old = Path.cwd()

@@ -283,13 +283,19 @@ def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = Non
         label = f"the {folder}"
         builtin = True
     else:
-        p = Path(spec).expanduser()
+        try:  # '~user/...' names that user's home: an unknown user raises RuntimeError; a bad name, OSError
+            p = Path(spec).expanduser()
+            found = p.suffix == ".xml" and p.is_file()
+        except (OSError, RuntimeError, ValueError) as exc:
+            raise ConfigError(f"robot.model: {spec!r} is not a usable file path: {exc} (give a built-in robot name, "
+                              f"{', '.join(builtin_names())}, or the path of an existing MJCF .xml file; a leading "
+                              "'~' names a user's home directory)") from None
         if p.suffix != ".xml":
             close = difflib.get_close_matches(spec, builtin_names(), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ConfigError(f"robot.model: unknown robot {spec!r}{hint} (built-in: {', '.join(builtin_names())}; "
                               "or the path of an MJCF .xml file)")
-        if not p.is_file():
+        if not found:
             raise ConfigError(f"robot.model: the MJCF file {spec!r} does not exist")
         path, facts, builtin, flange = p.resolve(), {}, False, flange_site
         name, label = p.stem, f"the robot of {p.name}"
