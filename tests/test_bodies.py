@@ -46,15 +46,18 @@ def part(summary: dict, name: str = "wall") -> dict:
 def test_transient_peak_matches_the_two_body_closed_form(case):
     """A transient hand, undamped tissue: the peak against v_rel sqrt(k mu).
 
-    Conditions for the formula: nothing but the tissue acts between the masses during the contact.
+    Conditions for the formula: nothing but the tissue acts on the masses during the contact.
     The hand's contact is the shortest of Annex A's regions (half period pi sqrt(mu / k) = 8.3 ms
     here), shorter than the detection delay (no freeze during the rise) and than the PD's response,
     so the controller adds little. Measured residual (sim / closed form - 1, scripts/closed_form_table.py):
     A 1.9 %, B 1.0 % at dt = 1 ms, and 1.3 % / 0.9 % at dt = 0.25 ms: it hardly shrinks with dt, so it
-    is not the integrator but the drive the closed form leaves out (the PD keeps pushing the arm along
-    the still-moving reference during the rise). The tolerance, 3 %, is 1.5x the largest measured; a
-    wrong mass model is far outside it (m_H doubled: mu 1.8x, the peak +33 %; m_H left out, i.e.
-    clamped: 3.3x). Where the formula stops holding: test_closed_form_fails_for_long_contacts."""
+    is not the integrator but two forces the closed form leaves out: the part's hold, whose damper
+    pulls the hand back with 3.3-3.5 % of the peak (2.1-2.2 N; without it B's residual is -0.1 % and
+    A's 1.0 %: test_the_holding_damper_is_the_residual_in_case_B), and in A the PD pushing the arm
+    along the still-moving reference during the rise (the other half of A's). The tolerance, 3 %, is
+    1.5x the largest measured residual, whatever its cause; a wrong mass model is far outside it (m_H
+    doubled: mu 1.8x, the peak +33 %; m_H left out, i.e. clamped: 3.2x in A, 2.7x in B). Where the
+    formula stops holding: test_closed_form_fails_for_long_contacts."""
     s = vphri_mj.simulate(hand_scenario(case, "transient")).summary()
     p = part(s)
     assert p["mount"] == "transient" and p["human_effective_mass_kg"] == iso.region("hand").mass_kg
@@ -64,12 +67,45 @@ def test_transient_peak_matches_the_two_body_closed_form(case):
     assert p["closed_form_peak_N"] == pytest.approx(expected, rel=1e-12)
     assert p["impact_peak_force_N"] == pytest.approx(expected, rel=0.03)
     # The same contact clamped: the support does not yield, mu = m_R, and the peak is sqrt(m_R / mu)
-    # times higher (the closed form's ratio, 3.3 for the hand).
+    # times higher (the closed form's ratio for the hand: 3.2 in A, 2.7 in B, B's m_R being lighter).
     c = part(vphri_mj.simulate(hand_scenario(case, "clamped")).summary())
     assert c["reduced_mass_kg"] == pytest.approx(c["robot_effective_mass_kg"])
     assert c["human_effective_mass_kg"] is None
     ratio = c["impact_peak_force_N"] / p["impact_peak_force_N"]
     assert ratio == pytest.approx(math.sqrt(c["reduced_mass_kg"] / p["reduced_mass_kg"]), rel=0.05)
+
+
+def test_the_holding_damper_is_the_residual_in_case_B():
+    """The transient hand's hold (bodies.hold_gains: k_h = m_H w_h^2, c_h = 2 m_H w_h, w_h = 2 pi x
+    1 Hz) at the impact peak, from the record. At the peak the relative speed is zero: the hand moves
+    with the arm at the common velocity v_c = v_rel mu / m_H, so the damper's force is c_h v_c =
+    2 w_h mu v_rel, a share 2 w_h sqrt(mu / k) of the closed-form peak v_rel sqrt(k mu): 3.3 % for
+    the hand (measured 3.5 %; the tolerance, 15 % of the share, covers the arm being driven rather
+    than free). The spring's share is k_h x / F with x below a millimetre: under 1e-3. With the
+    damper taken out (hold_damping_ratio = 0), B's peak meets the closed form: measured -0.1 % at
+    1 ms (+0.2 % at 0.25 ms); the tolerance 0.5 % is 5x that, and half the 1.0 % residual the damper
+    leaves, so the test fails if the excess were the PD's (which the damper's removal would not
+    touch)."""
+    cfg = hand_scenario("B", "transient")
+    r = vphri_mj.simulate(cfg)
+    p = part(r.summary())
+    k_h, c_h = bodies.hold_gains(cfg.wall)
+    m_h, w_h = iso.region("hand").mass_kg, 2 * math.pi * 1.0
+    assert (k_h, c_h) == pytest.approx((m_h * w_h**2, 2 * m_h * w_h))
+    x, f = r["wall_position"], r["wall_force_norm"]
+    first = int(np.flatnonzero(f > 0)[0])
+    k = first + int(np.argmax(f[first:first + int(np.flatnonzero(f[first:] <= 0)[0])]))
+    assert f[k] == pytest.approx(p["impact_peak_force_N"])
+    v = (x[k + 1] - x[k - 1]) / (2 * cfg.timestep)
+    spring = k_h * np.linalg.norm(x[k] - np.asarray(cfg.wall.pos))
+    damper = c_h * np.linalg.norm(v)
+    share = 2 * w_h * math.sqrt(p["reduced_mass_kg"] / p["stiffness_N_per_m"])
+    assert 0.02 < share < 0.05
+    assert damper / f[k] == pytest.approx(share, rel=0.15)
+    assert spring / f[k] < 1e-3
+    undamped = part(vphri_mj.simulate(hand_scenario("B", "transient", hold_damping_ratio=0.0)).summary())
+    assert undamped["impact_peak_force_N"] == pytest.approx(undamped["closed_form_peak_N"], rel=0.005)
+    assert p["impact_peak_force_N"] / p["closed_form_peak_N"] - 1 > 0.005  # with it, the excess
 
 
 @pytest.mark.slow
@@ -78,7 +114,9 @@ def test_closed_form_fails_for_long_contacts():
     controller time to push. Case A, transient, undamped: the residual grows with the contact's half
     period, from 1.9 % for the hand (8 ms) to 6.2 % for the upper arm (25 ms); it is the same at dt =
     0.25 ms (6.3 %, scripts/closed_form_table.py), so it is physics the formula leaves out, not
-    discretisation."""
+    discretisation. Part of it is the hold's damper (its share of the peak, 4 f_h x the half period,
+    grows with the contact too: 0.9 of the hand's 1.9 points, 2.0 of the upper arm's 6.2); without it
+    the residual still grows, 1.0 % to 4.2 %: the PD's push."""
     out = {}
     for region in ("hand", "upper_arm"):
         p = part(vphri_mj.simulate(hand_scenario("A", "transient", body_region=region)).summary())
