@@ -159,6 +159,25 @@ def test_fig9_shows_the_rebound_and_zooms_on_the_impact_beside_it(results, captu
     check_layout(fig, "fig9")
 
 
+def test_fig9_legend_shows_the_papers_values_in_their_cases_colours(results, captured, tmp_path):
+    """The paper's peak and final of a case are drawn in that case's colour; the legend entry must be
+    the drawn line itself (not a black stand-in), so a reader matches it to its curve."""
+    figures.fig9_force(results, tmp_path / "f.png")
+    (fig,) = captured
+    (legend,) = fig.legends
+    entries = dict(zip([t.get_text() for t in legend.get_texts()], legend.legend_handles, strict=True))
+    drawn = [line for ax in fig.axes for line in ax.get_lines() if len(line.get_xdata())]
+    for case in ("A", "B"):
+        for what, style in (("peak", "--"), ("final", ":")):
+            label = f"paper's {what}, case {case}: {figures.PAPER[case][what]:.0f} N"
+            handle = entries[label]
+            assert handle.get_color() == palette.colour(case) and handle.get_linestyle() == style
+            assert any(line.get_label() == label and line.get_color() == palette.colour(case) for line in drawn)
+    for label, handle in entries.items():  # no legend entry in a colour that no drawn line of it has
+        if hasattr(handle, "get_xdata") and label.startswith("paper's"):
+            assert any(line.get_color() == handle.get_color() and line.get_label() == label for line in drawn), label
+
+
 def test_extensions_figure_gives_every_variant_its_colour(results, captured, tmp_path):
     runs = {"paper-A": results["A"], "paper-B": results["B"]}
     short = {name: vphri_mj.simulate(vphri_mj.preset(name)) for name in ("paper-B-physical", "paper-A-stop")}

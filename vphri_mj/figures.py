@@ -210,14 +210,13 @@ def fig9_force(results: dict[str, Result], path) -> Path:
             a.plot(r.t, r["contact_force_norm"], color=c, lw=1.6,
                    label=f"case {name}: peak {s['peak_contact_force_N']:.1f} N, "
                          f"final {s['final_contact_force_N']:.1f} N")
-            if paper and name in PAPER:
-                a.axhline(PAPER[name]["peak"], color=c, ls="--", lw=0.9, alpha=0.8)
-                a.axhline(PAPER[name]["final"], color=c, ls=":", lw=0.9, alpha=0.8)
+            if paper and name in PAPER:  # in the case's colour, and so in the legend (labelled once)
+                own = a is ax
+                a.axhline(PAPER[name]["peak"], color=c, ls="--", lw=0.9, alpha=0.8,
+                          label=f"paper's peak, case {name}: {PAPER[name]['peak']:.0f} N" if own else None)
+                a.axhline(PAPER[name]["final"], color=c, ls=":", lw=0.9, alpha=0.8,
+                          label=f"paper's final, case {name}: {PAPER[name]['final']:.0f} N" if own else None)
     if paper:
-        ax.plot([], [], color=palette.REFERENCE, ls="--", lw=0.9,
-                label=f"paper's peaks ({PAPER['A']['peak']:.0f} N A, {PAPER['B']['peak']:.0f} N B)")
-        ax.plot([], [], color=palette.REFERENCE, ls=":", lw=0.9,
-                label=f"paper's finals ({PAPER['A']['final']:.0f} N A, {PAPER['B']['final']:.0f} N B)")
         ax.axvline(PAPER_FORCE_ZERO, color=palette.REFERENCE, ls="-.", lw=0.9,
                    label=f"paper: B's force reduced to 0 at {PAPER_FORCE_ZERO:g} s (Fig. 9)")
     if "B" in results:
