@@ -163,3 +163,48 @@ def test_importing_the_package_sets_no_environment_and_still_renders_headless(tm
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY",
                                                             "WAYLAND_DISPLAY")}
     subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, check=True, timeout=300)
+
+
+def test_mediapy_reads_back_a_video_written_with_the_bundled_ffmpeg(tmp_path):
+    """mediapy.read_video passes -vsync, which the bundled ffmpeg 9 no longer has (vphri_mj.video
+    points mediapy at a wrapper naming it -fps_mode): a written video comes back with its frame
+    count, size, frame rate and content (a red ramp, 30 levels apart per frame: H.264's rounding on
+    a flat frame is a few levels)."""
+    import mediapy
+
+    from vphri_mj import video
+
+    frames = np.zeros((7, 36, 48, 3), np.uint8)
+    frames[..., 0] = (30 * np.arange(7))[:, None, None]
+    path = video.write_video(tmp_path / "ramp.mp4", list(frames), fps=10)
+    back = mediapy.read_video(path)
+    assert back.shape == (7, 36, 48, 3)
+    assert back.metadata.num_images == 7 and back.metadata.fps == pytest.approx(10)
+    assert np.abs(back[:, 18, 24, 0].astype(int) - 30 * np.arange(7)).max() <= 6
+
+
+def test_the_fps_mode_wrapper_renames_vsync_and_its_values(tmp_path):
+    """The wrapper passes every argument through but -vsync, which becomes -fps_mode with its value
+    named (0 passthrough, 1 cfr, 2 vfr, -1 auto), whatever ffmpeg this machine has."""
+    import os
+    import subprocess
+
+    from vphri_mj import video
+
+    if os.name != "posix":
+        pytest.skip("the wrapper is a POSIX shell script")
+    echo = tmp_path / "echo-args"
+    echo.write_text('#!/bin/sh\nprintf "%s\\n" "$@"\n')
+    echo.chmod(0o700)
+    video._ffmpeg_for_mediapy.cache_clear()
+    try:
+        from unittest import mock
+
+        with mock.patch.object(video, "accepts_vsync", return_value=False):
+            wrapper = video._ffmpeg_for_mediapy(str(echo))
+    finally:
+        video._ffmpeg_for_mediapy.cache_clear()
+    args = ["-i", "a b.mp4", "-vsync", "0", "-vsync", "vfr", "-vsync", "-1", "-vf", "select=1", "0"]
+    out = subprocess.run([wrapper, *args], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out == ["-i", "a b.mp4", "-fps_mode", "passthrough", "-fps_mode", "vfr", "-fps_mode", "auto", "-vf",
+                   "select=1", "0"]

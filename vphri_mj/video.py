@@ -8,13 +8,25 @@ stay quick on a software renderer: no shadows or reflections (scene.xml), 640x36
 25 fps, no multisampling, played at 1/4 speed so the 20 ms impact spans several frames.
 
 Importing this module points mediapy at imageio-ffmpeg's ffmpeg binary (there may be none on the
-PATH), so that ``mediapy.show_video`` and ``mediapy.write_video`` work in a notebook.
+PATH), so that ``mediapy.show_video``, ``mediapy.write_video`` and ``mediapy.read_video`` work in a
+notebook. ffmpeg 9 removed the option ``-vsync`` (deprecated since ffmpeg 5.1 for ``-fps_mode``,
+which takes the same values), and mediapy 1.2.7 still passes it when it reads a video
+(``-vsync 0`` to count the frames, ``-vsync vfr`` to decode them; google/mediapy pull request 88,
+open, drops it). imageio-ffmpeg 0.8.2 bundles ffmpeg 9.0.2, so where the binary refuses ``-vsync``
+mediapy is pointed instead at a small POSIX shell wrapper that renames it ``-fps_mode`` (its
+numeric values by their names) and runs the binary (written once per process into a private
+temporary folder, removed at exit).
 """
 
 from __future__ import annotations
 
+import atexit
+import functools
+import logging
 import os
+import shlex
 import shutil
+import subprocess
 import tempfile
 from pathlib import Path
 
@@ -30,11 +42,58 @@ from .outputs import atomic_write
 from .render import make_renderer
 from .result import Result
 
+log = logging.getLogger(__name__)
+
+#: The wrapper for an ffmpeg without -vsync: each "-vsync X" becomes "-fps_mode X", with -vsync's
+#: numeric values (0, 1, 2, -1) by the names -fps_mode takes (passthrough, cfr, vfr, auto; ffmpeg's
+#: documentation of -fps_mode).
+_FPS_MODE_WRAPPER = """#!/bin/sh
+# Written by vphri_mj.video: mediapy passes -vsync, which ffmpeg 9 removed; -fps_mode is its name.
+next=
+for a do
+  shift
+  if [ -n "$next" ]; then
+    case "$a" in 0) a=passthrough ;; 1) a=cfr ;; 2) a=vfr ;; -1) a=auto ;; esac
+    next=
+  elif [ "$a" = "-vsync" ]; then
+    a=-fps_mode
+    next=1
+  fi
+  set -- "$@" "$a"
+done
+exec {exe} "$@"
+"""
+
+
+def accepts_vsync(exe: str) -> bool:
+    """Whether the ffmpeg binary `exe` still parses ``-vsync`` (ffmpeg 8 and older)."""
+    done = subprocess.run([exe, "-hide_banner", "-vsync", "0", "-version"], capture_output=True, text=True,
+                          timeout=60)
+    return done.returncode == 0 and "Unrecognized option" not in done.stderr
+
+
+@functools.cache
+def _ffmpeg_for_mediapy(exe: str) -> str:
+    """`exe`, or where it refuses -vsync, the path of a wrapper that renames it -fps_mode."""
+    if accepts_vsync(exe):
+        return exe
+    if os.name != "posix":
+        log.warning("%s refuses -vsync, which mediapy.read_video passes: reading videos back with mediapy needs an "
+                    "ffmpeg older than 9 on this platform", exe)
+        return exe
+    folder = tempfile.mkdtemp(prefix="vphri-ffmpeg-")  # private (mode 0700), unpredictable
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    wrapper = Path(folder) / "ffmpeg"
+    wrapper.write_text(_FPS_MODE_WRAPPER.format(exe=shlex.quote(exe)))
+    wrapper.chmod(0o700)
+    return str(wrapper)
+
 
 def use_bundled_ffmpeg() -> str:
-    """Point mediapy at imageio-ffmpeg's ffmpeg binary; returns its path."""
+    """Point mediapy at imageio-ffmpeg's ffmpeg binary (through the -fps_mode wrapper where the
+    binary has no -vsync); returns the binary's path."""
     exe = imageio_ffmpeg.get_ffmpeg_exe()
-    mediapy.set_ffmpeg(exe)
+    mediapy.set_ffmpeg(_ffmpeg_for_mediapy(exe))
     return exe
 
 
