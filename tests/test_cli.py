@@ -165,6 +165,21 @@ def test_sweep_command(tmp_path, capsys):
     assert str(bad) in err and "Did you mean 'wall.stiffness'" in err
 
 
+def test_a_warning_of_every_run_is_printed_once_with_its_count(tmp_path, capsys):
+    """A 4 ms timestep resolves the UR3's wrist PD modes coarsely (stability number 2 dt / dt_max
+    above 0.5: stability.check warns in every run); three runs give one line per message."""
+    path = tmp_path / "s.toml"
+    path.write_text('name = "s"\nbase = "paper-A-free"\n[[axis]]\nkey = "timestep"\nvalues = [0.004]\n'
+                    '[[axis]]\nkey = "duration"\nvalues = [0.02, 0.04, 0.06]\n')
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    assert "3/3 done in all" in captured.out
+    lines = [line for line in captured.err.splitlines() if "warning" in line]
+    wrist_3 = [line for line in lines if "PD on wrist_3_joint" in line]
+    assert len(wrist_3) == 1 and wrist_3[0].startswith("vphri: warning (3 runs): PD on wrist_3_joint"), lines
+    assert lines and all(line.startswith("vphri: warning (3 runs): ") for line in lines), lines
+
+
 def test_a_closed_pipe_is_not_an_error():
     """`vphri robots | head -0`: the reader is gone before anything is written (its end of the pipe
     closed at once): no BrokenPipeError traceback, exit 0."""

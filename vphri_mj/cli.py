@@ -241,7 +241,7 @@ def _cmd_view(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .progress import Progress
-    from .sweep import base_label, load_sweep, run_sweep, with_base
+    from .sweep import base_label, load_sweep, run_sweep, warning_lines, with_base
 
     sweep = load_sweep(args.sweep)
     default = sweep.name
@@ -277,6 +277,9 @@ def _cmd_sweep(args) -> int:
             print(f"  {name}: {path}")
         if not summary["complete"]:
             print("run the same command again to do the missing runs")
+        sys.stdout.flush()  # the runs' warnings after the summary, each message once with its count of runs
+        for line in warning_lines(summary.get("warnings", {})):
+            print(f"vphri: {line}", file=sys.stderr)
     if summary["interrupted"] or held.received:
         _ignore_further_interrupts()
         return 130

@@ -72,6 +72,7 @@ import dataclasses
 import io
 import itertools
 import json
+import logging
 import os
 import shutil
 import tempfile
@@ -578,6 +579,37 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
     return row
 
 
+class _Notes(logging.Handler):
+    """The messages of a run's warnings (the package's log, WARNING and up), each once."""
+
+    def __init__(self):
+        super().__init__(logging.WARNING)
+        self.messages: dict[str, None] = {}
+
+    def emit(self, record):
+        self.messages[record.getMessage()] = None
+
+
+def work_noting_warnings(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
+    """``work(item)`` with the run's warnings kept in ``row["warnings"]`` (a list, not a table column)
+    instead of printed by the worker: the sweep prints each message once, with the number of runs
+    that gave it (a coarse timestep of the base warns in every run of a sweep)."""
+    logger = logging.getLogger("vphri_mj")
+    notes, saved = _Notes(), (logger.handlers[:], logger.propagate)
+    logger.handlers, logger.propagate = [notes], False
+    try:
+        row = work(item)
+    finally:
+        logger.handlers, logger.propagate = saved
+    row["warnings"] = list(notes.messages)
+    return row
+
+
+def warning_lines(counts: dict[str, int]) -> list[str]:
+    """'warning (N runs): message' per message, in the order first seen."""
+    return [f"warning ({n} run{'' if n == 1 else 's'}): {m}" for m, n in counts.items()]
+
+
 def _cell(v) -> str:
     if v is None:
         return ""
@@ -985,7 +1017,7 @@ def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, comm
                        max_runs=max_runs, runs_planned=len(plan), runs_done_before=len(existing),
                        runs_done=0, runs_failed=0, status="running")
     previous = _sessions(out) if resume else []  # run.json keeps a record of every session
-    counts = {"done": 0, "failed": 0}
+    counts: dict[str, Any] = {"done": 0, "failed": 0, "warnings": {}}  # warnings: message -> runs
     interrupted, finished, rows, report_paths, failure = False, False, [], {}, None
     try:
         if not resume:
@@ -1035,6 +1067,7 @@ def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, comm
                "complete": complete, "interrupted": interrupted, "seconds": seconds, "results": str(table_path)}
     if report_paths:
         summary["report"] = report_paths
+    summary["warnings"] = dict(counts["warnings"])  # the runs' warnings: message -> runs (warning_lines)
     return summary
 
 
@@ -1064,12 +1097,14 @@ def _execute(todo, columns, table_path: Path, workers, scheduler, progress, coun
             written.add(row["run_id"])
             counts["done"] += 1
             counts["failed"] += row["status"] != "ok"
+            for message in row.get("warnings") or ():
+                counts["warnings"][message] = counts["warnings"].get(message, 0) + 1
 
         try:
             for item in todo:
                 if held.received:
                     break
-                futures.append(executor.submit(work, item))
+                futures.append(executor.submit(work_noting_warnings, item))
             order = {fut: i for i, fut in enumerate(futures)}
             pending = set(futures)
             while pending and not held.received:
