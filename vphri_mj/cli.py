@@ -253,7 +253,7 @@ def _cmd_sweep(args) -> int:
 
     def progress(done, total):
         if bar["p"] is None:
-            bar["p"] = Progress(f"sweep {sweep.name}", total)
+            bar["p"] = Progress(f"sweep {sweep.name}", total, unit="runs")
         bar["p"](done - 1)
 
     def log(line):
