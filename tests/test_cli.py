@@ -1,5 +1,6 @@
 """The `vphri` command line end to end, in temporary directories."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -163,6 +164,22 @@ def test_sweep_command(tmp_path, capsys):
     assert cli.main(["sweep", str(bad), "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "Did you mean 'wall.stiffness'" in err
+
+
+def test_preset_prints_a_built_in_sweep_that_loads_as_the_same_sweep(tmp_path, capsys):
+    from vphri_mj.sweep import load_sweep, sweep_names
+
+    assert "speed-envelope" in sweep_names()
+    for name in sweep_names():
+        assert cli.main(["preset", name]) == 0
+        text = capsys.readouterr().out
+        assert f'name = "{name}"' in text and "[[axis]]" in text
+        mine = tmp_path / f"{name}.toml"
+        mine.write_text(text)
+        assert dataclasses.replace(load_sweep(mine), source="") == dataclasses.replace(load_sweep(name), source="")
+    assert cli.main(["preset", "speed-envelop"]) == 2
+    err = capsys.readouterr().err
+    assert "Did you mean 'speed-envelope'?" in err and "Sweeps: " in err
 
 
 def test_a_warning_of_every_run_is_printed_once_with_its_count(tmp_path, capsys):

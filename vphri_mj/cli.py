@@ -187,9 +187,23 @@ def _cmd_robots(args) -> int:
 
 
 def _cmd_preset(args) -> int:
+    import difflib
+
+    from .errors import NameLookupError
     from .robots import builtin_names, starter
     from .scenario_io import preset, preset_names, preset_path, scenario_to_toml
+    from .sweep import SWEEP_DIR, sweep_names
 
+    if args.name not in preset_names() and args.name in sweep_names():  # a built-in sweep: its file as it is
+        usage = ["# A built-in sweep. Save as mine.toml, edit, and run with `vphri sweep mine.toml` (the output",
+                 f"# goes to vphri-out/sweeps/mine/); `vphri sweep {args.name}` runs it as it is.", ""]
+        sys.stdout.write("\n".join(usage) + (SWEEP_DIR / f"{args.name}.toml").read_text())
+        return 0
+    if args.name not in preset_names() and args.name not in builtin_names():
+        close = difflib.get_close_matches(args.name, [*preset_names(), *sweep_names(), *builtin_names()], n=1)
+        raise NameLookupError(f"unknown preset {args.name!r}." + (f" Did you mean {close[0]!r}?" if close else "")
+                              + f" Scenario presets: {', '.join(preset_names())}. Sweeps: {', '.join(sweep_names())}."
+                              f" Robots: {', '.join(builtin_names())}.")
     if args.name not in preset_names() and args.name in builtin_names():  # a robot: its derived parameters
         header = [f"# A starting scenario for the {args.name}: case B from the model's home pose, a 0.5 rad turn of",
                   "# joint 1, no wall. The per-joint values below are derived (docs/paper-notes.md, \"Other robots:",
@@ -392,7 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("robots", help="list the robots a scenario can choose ([robot] model = NAME)")
     p.set_defaults(func=_cmd_robots)
 
-    p = sub.add_parser("preset", help="print a preset as TOML (or a robot's starting scenario, derived values)")
+    p = sub.add_parser("preset", help="print a preset or a built-in sweep as TOML (or a robot's starting scenario, "
+                                      "derived values)")
     p.add_argument("name")
     p.set_defaults(func=_cmd_preset)
 
