@@ -140,10 +140,12 @@ def runaway(scenario, rec, step: int) -> list[dict]:
     step at which its link or its rotor ran faster than the robot's rated speed (what no real arm
     does; the loop's MAX_SPEED for a robot without ratings), and, with a virtual joint, at which its
     deflection passed the one where the spring's torque K(d) d is largest (beyond it the torque falls
-    as the deflection grows: the spring lets the link go). Each: {joint, what, step, t_s, value, limit}."""
+    as the deflection grows: the spring lets the link go). Each: {joint, what, step, t_s, value, limit,
+    unit, bound}."""
     plant, cfg = scenario.plant, scenario.cfg
     names, n, end = plant.joint_names, plant.n, min(step + 1, rec.length)
     rated = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site).speed_limit
+    bound = "its rated" if rated is not None else "the loop's limit"
     rated = np.full(n, MAX_SPEED) if rated is None else np.asarray(rated, float)
     watched = [("link speed", rec["qd"][:end], rated, "rad/s"), ("rotor speed", rec["theta_dot"][:end], rated, "rad/s")]
     if scenario.joint.flexible:
@@ -157,7 +159,7 @@ def runaway(scenario, rec, step: int) -> list[dict]:
             if over.size:
                 k = int(over[0])
                 events.append({"joint": names[j], "what": what, "step": k, "t_s": k * cfg.timestep,
-                               "value": float(values[k, j]), "limit": float(limit[j]), "unit": unit})
+                               "value": float(values[k, j]), "limit": float(limit[j]), "unit": unit, "bound": bound})
     return sorted(events, key=lambda e: (e["step"], e["what"] != "link speed"))
 
 
@@ -182,7 +184,7 @@ def diagnose(scenario, rec, step: int) -> str:
     head = f"the simulation became unstable at t = {step * dt:.4f} s (step {step}): {what}."
     events = runaway(scenario, rec, step)
     first = events[0] if events else None
-    story = ""
+    story, touched = "", np.zeros(0, int)
     if first is not None:
         touched = np.flatnonzero(np.asarray(rec["contact_force_norm"][: first["step"] + 1]) > 0)
         when = (f", {first['t_s'] - touched[0] * dt:.3g} s after the arm first touched {_part_names(scenario)} "
@@ -205,7 +207,7 @@ def diagnose(scenario, rec, step: int) -> str:
         cause = (f" Not a timestep problem: every explicit mode is stable at dt = {dt:g} s (largest stability number "
                  f"{worst['omega_dt']:.3g} < {STABLE}, the {worst['mode']}, at {where}); a smaller timestep integrates "
                  "the same runaway.")
-    return head + story + cause + _physical_remedy(scenario, events)
+    return head + story + cause + _physical_remedy(scenario, events, bool(touched.size))
 
 
 def _part_names(scenario) -> str:
@@ -220,10 +222,10 @@ def _event(e: dict) -> str:
     if e["what"] == "deflection":
         return (f"its virtual spring let go (deflection {e['value']:.3g} rad past {e['limit']:.3g} rad, where its "
                 "torque K(d) d is largest)")
-    return f"{e['what']} {e['value']:.3g} {e['unit']}, over its rated {e['limit']:.3g}"
+    return f"{e['what']} {e['value']:.3g} {e['unit']}, over {e['bound']} {e['limit']:.3g}"
 
 
-def _physical_remedy(scenario, events: list[dict]) -> str:
+def _physical_remedy(scenario, events: list[dict], after_contact: bool) -> str:
     """What the runaway shows and what would change it; nothing for a runaway without a known cure."""
     if not events or not scenario.joint.flexible:
         return ""
@@ -234,7 +236,8 @@ def _physical_remedy(scenario, events: list[dict]) -> str:
     if scenario.cfg.armature_behind_spring and light:
         which = "every link" if len(light) == len(names) else f"the links of {', '.join(light)}"
         return (f" Probable cause: case B moves every motor's inertia behind the virtual spring (Eq. 8-9), which "
-                f"leaves {which} with no armature (robot.link_armature = 0): the "
-                "contact knocks those light links to speeds the spring cannot hold. Remedy: keep the motor inertia on "
+                f"leaves {which} with no armature (robot.link_armature = 0): "
+                + ("the contact knocks" if after_contact else "the motion drives")
+                + " those light links to speeds the spring cannot hold. Remedy: keep the motor inertia on "
                 "the links (case = \"B-physical\", what a geared arm has, or robot.link_armature > 0 on those joints).")
     return ""
