@@ -369,9 +369,11 @@ def test_the_robots_envelope_preset_builds_every_run():
 
 
 def test_the_flange_metrics_follow_the_scenarios_flange_site(tmp_path, capsys):
-    # settling.py reads the flange at cfg.robot.flange_site: a robot file given without one (the UR5e's
-    # scene as a user's MJCF) has no flange metrics (None); the same file naming its site, and the built-in
-    # robot, have them, and agree (the same model, the same run: the same numbers).
+    # settling.py reads the flange at cfg.robot.flange_site: a robot file without one (a copy of the UR5e
+    # whose flange site is renamed, given as a user's MJCF) has no flange metrics (None); the UR5e's own
+    # scene as a file (its attachment_site is the flange by default, or named), and the built-in robot,
+    # have them, and agree (the same model, the same run: the same numbers).
+    import shutil
     from pathlib import Path
 
     from vphri_mj.assets import model_path
@@ -379,10 +381,17 @@ def test_the_flange_metrics_follow_the_scenarios_flange_site(tmp_path, capsys):
 
     ur5e = _free_robot_file(tmp_path, capsys, "ur5e")
     arm = str(Path(model_path("ur5e")).resolve())  # the UR5e's scene.xml, given as a file
+    copy = tmp_path / "copy"
+    shutil.copytree(Path(arm).parent, copy)
+    (copy / "ur5e.xml").write_text((copy / "ur5e.xml").read_text().replace('"attachment_site"', '"tool_site"'))
+    siteless = str(copy / "scene.xml")
     short = {"duration": 0.3, "trajectory.t_final": 0.3, "robot.joints": None}
     built_in = vphri_mj.simulate(scenario_for(str(ur5e), {"duration": 0.3, "trajectory.t_final": 0.3})).summary()
-    no_site = scenario_for(str(ur5e), {**short, "robot.model": arm, "model": arm, "robot.flange_site": None})
+    no_site = scenario_for(str(ur5e), {**short, "robot.model": siteless, "model": siteless,
+                                       "robot.flange_site": None})
     assert no_site.robot.flange_site is None
+    default = scenario_for(str(ur5e), {**short, "robot.model": arm, "model": arm, "robot.flange_site": None})
+    assert default.robot.flange_site == "attachment_site"
     bare = vphri_mj.simulate(no_site).summary()
     named = vphri_mj.simulate(scenario_for(str(ur5e), {**short, "robot.model": arm, "model": arm,
                                                        "robot.flange_site": "attachment_site"})).summary()
