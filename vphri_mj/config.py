@@ -190,6 +190,7 @@ class RobotConfig:
     armature: tuple[float, ...] | None = None  # motor reflected inertia [kg m^2]; unset: the model's armature
     link_armature: tuple[float, ...] | float = 0.0  # case B: armature left on the joint [kg m^2]
     torque_limit: tuple[float, ...] | None = None  # motor torque limits [Nm]; unset: the actuators' force ranges
+    payload_kg: float = 0.0  # mass carried beyond the flange that the model does not hold [kg]; ISO/TS 15066 only
 
     def __post_init__(self):
         if not isinstance(self.model, str) or not self.model:
@@ -206,6 +207,7 @@ class RobotConfig:
         object.__setattr__(self, "link_armature", _vec("robot.link_armature", self.link_armature, nonneg=True))
         if self.torque_limit is not None:
             object.__setattr__(self, "torque_limit", _vec("robot.torque_limit", self.torque_limit, positive=True))
+        object.__setattr__(self, "payload_kg", _num("robot.payload_kg", self.payload_kg, lo=0.0))
 
 
 @dataclass(frozen=True)

@@ -68,11 +68,30 @@ def verdict(peak_N: float, final_N: float, name: str) -> dict:
     }
 
 
+def robot_reduced_mass(robot_mass_kg: float, payload_kg: float = 0.0) -> float:
+    """The robot's effective mass in the PFL formula, m_R = M/2 + m_L [kg] (ISO/TS 15066 Annex A, as
+    public copies of it give the formula: M the robot's moving mass without its payload, m_L the
+    payload it carries)."""
+    if not (math.isfinite(robot_mass_kg) and robot_mass_kg > 0):
+        raise ValueError(f"the robot's moving mass must be a positive number of kg, got {robot_mass_kg!r}")
+    if not (math.isfinite(payload_kg) and payload_kg >= 0):
+        raise ValueError(f"the payload must be a number of kg >= 0, got {payload_kg!r}")
+    return robot_mass_kg / 2.0 + payload_kg
+
+
 def pfl_speed(name: str, robot_mass_kg: float, payload_kg: float = 0.0, transient: bool = True) -> float:
     """ISO/TS 15066's power-and-force-limiting speed v_max = F_max / sqrt(mu k) [m/s], with
-    mu = (1/m_H + 1/m_R)^-1 and m_R = M/2 + payload (M: the robot's moving mass)."""
+    mu = (1/m_H + 1/m_R)^-1 and m_R = M/2 + payload (robot_reduced_mass; M: the robot's moving mass).
+    F_max: the transient limit, or (transient False) the quasi-static one (the like-with-like speed of
+    a clamped part, scripts/pfl_comparison.py)."""
     r = region(name)
-    m_r = robot_mass_kg / 2.0 + payload_kg
+    m_r = robot_reduced_mass(robot_mass_kg, payload_kg)
     mu = 1.0 / (1.0 / r.mass_kg + 1.0 / m_r)
     force = r.transient_N if transient else r.quasi_static_N
     return force / math.sqrt(mu * r.stiffness_N_per_m)
+
+
+def pfl_speed_for_mount(name: str, mount: str, robot_mass_kg: float, payload_kg: float = 0.0) -> float:
+    """The PFL speed [m/s] like with like for a body part held as `mount`: a free ("transient") part
+    against the transient limit, a "clamped" one against the quasi-static limit."""
+    return pfl_speed(name, robot_mass_kg, payload_kg, transient=mount == "transient")

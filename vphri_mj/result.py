@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import iso, limits, settling
+from . import iso, limits, pfl, settling
 from .config import ScenarioConfig
 from .outputs import atomic_write, atomic_write_text
 from .recording import Recording
@@ -116,6 +116,7 @@ class Result:
             out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
         out["worst_body_part"] = bad["name"] if bad else None
         out["body_parts"] = self.parts
+        out.update(pfl.summary(cfg, rec, out["body_parts"]))  # issue 20: the scenario's robot in the PFL formula
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         out.update(settling.metrics(cfg, rec))
         from .robots import robot

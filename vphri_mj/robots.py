@@ -473,3 +473,39 @@ def starter(name: str):
         trajectory=TrajectoryConfig(q0=q0, qf=qf), name=f"{r.name}-free",
         description=f"{r.description}: case B, a 0.5 rad base turn from home, no wall; derived parameters",
         robot=RobotConfig(model=r.model), wall=WallConfig(enabled=False))
+
+
+# --- what the arm carries beyond its flange (the ISO/TS 15066 payload) ------------------------------
+
+def carried_mass(model: mujoco.MjModel, joints: tuple[str, ...], flange_site: str | None) -> float:
+    """The mass [kg] the model carries beyond the flange: the bodies below the body of the flange site
+    (its descendants, not that body itself) that are not robot links, a robot link being a body that one
+    of `joints` moves, together with what hangs below it. A gripper, a tool or a workpiece modelled as
+    bodies under the flange counts (its own finger joints too: the arm carries them); mass merged into
+    the flange's own body cannot be told apart from the last link and counts as the link's. 0 without
+    a flange site (a robot file that names none)."""
+    if flange_site is None:
+        return 0.0
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, flange_site)
+    if site < 0:
+        return 0.0
+    flange_body = int(model.site_bodyid[site])
+    links = {int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]) for j in joints}
+    carried = np.zeros(model.nbody, dtype=bool)
+    for b in range(1, model.nbody):  # parents come before children in MuJoCo's body order
+        parent = int(model.body_parentid[b])
+        carried[b] = b not in links and (parent == flange_body or carried[parent])
+    return float(model.body_mass[carried].sum())
+
+
+def payload(r: Robot) -> tuple[float, float]:
+    """(the arm's moving mass M [kg] without what it carries, the carried mass beyond the flange m_L
+    [kg], carried_mass): Robot.moving_mass_kg counts every body that moves, a carried body too, so that
+    M + m_L is the mass that moves and neither is counted twice."""
+    carried = _carried(str(r.path), r.path.stat().st_mtime_ns, r.joints, r.flange_site)
+    return r.moving_mass_kg - carried, carried
+
+
+@functools.lru_cache(maxsize=64)
+def _carried(path: str, mtime_ns: int, joints: tuple[str, ...], flange_site: str | None) -> float:
+    return carried_mass(_compile(Path(path)), joints, flange_site)

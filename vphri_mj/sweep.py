@@ -105,8 +105,8 @@ GRID_KEY = "wall.pos"
 SAMPLINGS = ("grid", "random")
 #: The key of an axis over the base scenario itself (the robot as an axis).
 BASE_KEY = "base"
-#: Columns a sweep with a base axis adds after its parameters: which robot the run's base drives.
-ROBOT_COLUMNS = ("robot", "robot_moving_mass_kg")
+#: Columns every sweep adds after its parameters: the robot the run drives, as the PFL formula takes it.
+ROBOT_COLUMNS = ("robot", "robot_moving_mass_kg", "payload_kg")
 #: Where a sweep with a base axis writes its bases out, one file per base label.
 BASES_DIR = "bases"
 #: Metrics of a run that go into the table (scalars of Result.summary()).
@@ -115,7 +115,8 @@ METRICS = ("peak_contact_force_N", "final_contact_force_N", "impact_peak_force_N
            "impact_normal_speed_m_s", "impact_effective_mass_kg", "impact_closed_form_peak_N",
            "wall_stiffness_N_per_m", "body_region", "iso_transient_limit_N", "iso_quasi_static_limit_N",
            "peak_within_transient_limit", "final_within_quasi_static_limit", "peak_over_transient_limit",
-           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part")
+           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part",
+           "tcp_speed_at_contact_mm_s", "peak_tcp_speed_mm_s")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -550,14 +551,17 @@ class _Placer:
 
 
 def robot_facts(cfg: ScenarioConfig) -> dict[str, Any]:
-    """The ROBOT_COLUMNS of a run: the robot's name (vphri robots; a file's stem) and moving mass [kg]."""
-    from .robots import robot
+    """The ROBOT_COLUMNS of a run: the robot's name (vphri robots; a file's stem), its moving mass M and
+    payload m_L [kg] as ISO/TS 15066's PFL formula takes them (vphri_mj.pfl.robot_mass: M without what
+    the model carries beyond the flange; m_L that plus robot.payload_kg)."""
+    from .pfl import robot_mass
 
     try:
-        r = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site)
-    except VphriError:  # the run itself will fail and say why
-        return {"robot": None, "robot_moving_mass_kg": None}
-    return {"robot": r.name, "robot_moving_mass_kg": round(r.moving_mass_kg, 6)}  # [kg], to the mg
+        m = robot_mass(cfg)
+    except VphriError:  # the run itself will fail and say why; the robot is named from its spec
+        return {"robot": Path(cfg.robot.model).stem, "robot_moving_mass_kg": None, "payload_kg": None}
+    return {"robot": m.robot, "robot_moving_mass_kg": round(m.moving_mass_kg, 6),  # [kg], to the mg
+            "payload_kg": round(m.payload_kg, 6)}
 
 
 def work(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
@@ -955,7 +959,7 @@ def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, comm
 
     plan = validate(sweep)
     param_keys = list(dict.fromkeys(k for _, p, _ in plan for k in p))
-    extra = list(ROBOT_COLUMNS) if sweep.multi_base else []
+    extra = list(ROBOT_COLUMNS)  # every row names its robot (issue 20)
     columns = ["run_id", *param_keys, *extra, "status", "error", *METRICS]  # no timings: deterministic
     table_path = out / TABLE
     resume = _check_out(out, sweep)
