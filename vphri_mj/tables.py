@@ -1,0 +1,105 @@
+"""Reading a sweep's results.csv rows for a report: which runs are measurements, and the highest safe speed.
+
+A row is a measurement only if its run finished (``status == "ok"``) and is physically valid
+(``valid == "True"``, vphri_mj.validity); a row of an older table without a ``valid`` column is no
+measurement ("no verdict"), never a safe one. An invalid run is neither safe nor unsafe: reports count
+it apart, with its reason (``invalid_reason``, "; "-joined "<rule>: <detail>"; a failed run's error).
+
+The highest safe speed of a group of runs (same robot, body region, mount, case and position) is a
+bound over valid runs only, conservatively (``highest_safe``): the highest speed v such that every run
+at a speed <= v is valid and within its limits. An invalid run at speed s caps it below s (we cannot
+vouch for s); so does an unsafe one. What caps it is named.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+
+def num(x) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def flag(x) -> bool | None:
+    if isinstance(x, bool):
+        return x
+    return {"True": True, "true": True, "False": False, "false": False}.get(str(x))
+
+
+def is_valid(row: dict) -> bool:
+    """A measurement: the run finished and is valid (a table without a valid column: not valid)."""
+    return row.get("status") == "ok" and flag(row.get("valid")) is True
+
+
+def invalid_reason(row: dict) -> str:
+    """Why a row is no measurement ("" for a valid one)."""
+    if is_valid(row):
+        return ""
+    if row.get("status") != "ok":
+        return row.get("invalid_reason") or f"failed: {row.get('error', '')}".strip()
+    if flag(row.get("valid")) is None:
+        return "no verdict: the table has no valid column (made before runs were checked for validity)"
+    return row.get("invalid_reason") or "invalid"
+
+
+def reason_rules(rows: list[dict]) -> Counter:
+    """Invalid rows counted by rule (the part of each reason before its first ':')."""
+    out: Counter = Counter()
+    for r in rows:
+        if not is_valid(r):
+            for reason in invalid_reason(r).split("; "):
+                out[reason.split(":")[0].strip() or "invalid"] += 1
+    return out
+
+
+def rules_text(counts: Counter) -> str:
+    """"joint speed 3, diverged 1"."""
+    return ", ".join(f"{rule} {n}" for rule, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
+def within_limits(row: dict) -> bool:
+    """The ISO/TS 15066 verdict of a valid run: peak within the transient limit, final within the quasi-static."""
+    return flag(row.get("peak_within_transient_limit")) is True and \
+        flag(row.get("final_within_quasi_static_limit")) is True
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The highest safe speed of a group of runs at several speeds (``highest_safe``)."""
+
+    speed: float | None  # the highest safe speed (the group's speed variable); None: none is safe
+    runs: tuple  # the rows at that speed
+    kind: str  # "at least" (every speed tried is safe), "between" (the next one is not), "none"
+    capped_by: str  # what the next speed's runs are: "unsafe at X", "invalid at X (reason)"; "" for at least
+    lowest: float | None  # the lowest speed tried
+    non_monotone: bool  # a valid, safe speed above the cap (the group is not monotone)
+
+
+def highest_safe(points: list[tuple[float, dict]], shown=lambda s: f"{s:g}") -> Bound:
+    """The conservative bound (module docstring) of (speed, row) pairs; `shown(speed)` words a speed."""
+    speeds = sorted({s for s, _ in points if math.isfinite(s)})
+    best, best_runs, cap, above = None, (), "", False
+    for s in speeds:
+        at = tuple(r for v, r in points if v == s)
+        bad = [r for r in at if not is_valid(r)]
+        unsafe = [r for r in at if is_valid(r) and not within_limits(r)]
+        ok = not bad and not unsafe
+        if cap:
+            above |= ok
+            continue
+        if ok:
+            best, best_runs = s, at
+            continue
+        if bad:
+            cap = f"invalid at {shown(s)} ({invalid_reason(bad[0])})"
+            if unsafe:
+                cap += f"; unsafe at {shown(s)}"
+        else:
+            cap = f"unsafe at {shown(s)}"
+    kind = "none" if best is None else ("at least" if not cap else "between")
+    return Bound(best, best_runs, kind, cap, speeds[0] if speeds else None, above)
