@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from test_figures import check_layout
 
-from vphri_mj import risk_map
+from vphri_mj import iso, risk_map, tables
 from vphri_mj.errors import ConfigError
 from vphri_mj.sweep import load_sweep, run_sweep, sweep_from_dict, sweep_to_toml, validate, with_base
 
@@ -189,21 +189,38 @@ def test_the_sweep_file_reads_back_with_its_grid():
 # --- the highest safe speed scaling -------------------------------------------------------------------
 
 
+def _pts(*pairs):
+    """(speed, row) pairs: safe True/False (a valid run within or over its limits), None (an invalid run)."""
+    def row(safe):
+        return {"status": "ok", "valid": str(safe is not None), "invalid_reason": "" if safe is not None else
+                "joint speed: wrist_3_joint 3x rated", "peak_within_transient_limit": str(bool(safe)),
+                "final_within_quasi_static_limit": "True"}
+    return [(s, row(safe)) for s, safe in pairs]
+
+
 def test_highest_safe_rule():
-    # Safe up to 1.5, unsafe at 2: 1.5.
-    assert risk_map.highest_safe([(2.0, False), (0.5, True), (1.0, True), (1.5, True)])[:2] == (1.5, "")
+    hs = tables.highest_safe
+    # Safe up to 1.5, unsafe at 2: 1.5, capped by the unsafe run.
+    b = hs(_pts((2.0, False), (0.5, True), (1.0, True), (1.5, True)))
+    assert (b.speed, b.kind, b.capped_by) == (1.5, "between", "unsafe at 2")
     # Every speed safe: the fastest, as a lower bound.
-    best, note, nm = risk_map.highest_safe([(0.5, True), (1.0, True)])
-    assert (best, nm) == (1.0, False) and note.startswith("at least")
+    b = hs(_pts((0.5, True), (1.0, True)))
+    assert (b.speed, b.kind, b.non_monotone) == (1.0, "at least", False)
     # Unsafe at the slowest: nothing is safe, whatever is above.
-    best, note, nm = risk_map.highest_safe([(0.5, False), (1.0, True)])
-    assert best is None and note.startswith("none") and nm
+    b = hs(_pts((0.5, False), (1.0, True)))
+    assert b.speed is None and b.kind == "none" and b.non_monotone and b.lowest == 0.5
     # Non-monotone: unsafe at 1, safe again at 1.5: the chain ends at 0.5, flagged.
-    best, note, nm = risk_map.highest_safe([(0.5, True), (1.0, False), (1.5, True), (2.0, False)])
-    assert (best, nm) == (0.5, True) and "non-monotone" in note
-    # A failed run is not known to be safe: it ends the chain.
-    best, _, nm = risk_map.highest_safe([(0.5, True), (1.0, None), (1.5, True)])
-    assert (best, nm) == (0.5, True)
+    b = hs(_pts((0.5, True), (1.0, False), (1.5, True), (2.0, False)))
+    assert (b.speed, b.non_monotone) == (0.5, True)
+    # An invalid run is not known to be safe: it caps the bound below it, named with its reason.
+    b = hs(_pts((0.5, True), (1.0, None), (1.5, True)))
+    assert (b.speed, b.non_monotone) == (0.5, True) and b.capped_by.startswith("invalid at 1 (joint speed")
+    # Two runs at one speed: both must be valid and safe.
+    b = hs(_pts((0.5, True), (1.0, True), (1.0, None)))
+    assert b.speed == 0.5
+    # A table without a valid column: no run is a measurement (SPEC), so nothing is safe.
+    b = hs([(0.5, {"status": "ok", "peak_within_transient_limit": "True", "final_within_quasi_static_limit": "True"})])
+    assert b.speed is None and "no valid column" in b.capped_by
 
 
 HAND = {"iso_transient_limit_N": "280.0", "iso_quasi_static_limit_N": "140.0"}
@@ -214,7 +231,11 @@ def _row(rid, along, case, t_final, peak, final, status="ok", error=""):
     return {"run_id": rid, "wall.pos.along": str(along), "wall.pos.across": "0.0", "wall.pos.up": "0.0",
             "wall.pos": f"[{0.2 * along}, -0.3, 0.25]", "wall.euler": "[0.0, 0.0, -1.0]", "wall.body_region": "hand",
             "case": case, "trajectory.t_final": str(t_final), "duration": str(t_final), "status": status,
-            "error": error, "body_region": "hand" if ok else "",
+            "error": error, "body_region": "hand" if ok else "", "valid": str(ok),
+            "invalid_reason": "" if ok else f"diverged: {error}",
+            # The TCP speed at contact [mm/s]: 400 mm/s at the base's own speed (T_f = 2 s), scaling as 1/T_f.
+            "tcp_speed_at_contact_mm_s": str(800.0 / t_final), "peak_tcp_speed_mm_s": str(1000.0 / t_final),
+            "robot": "ur3", "robot_moving_mass_kg": "8.63", "payload_kg": "0.0",
             **({**HAND, "peak_contact_force_N": str(peak), "final_contact_force_N": str(final),
                 "peak_over_transient_limit": str(peak / 280.0),
                 "peak_within_transient_limit": str(peak <= 280.0),
@@ -257,6 +278,39 @@ def test_the_table_on_hand_made_rows():
     assert tuple(head) == risk_map.CSV_COLUMNS and len(lines) == 4
     assert dict(zip(head, lines[0], strict=True))["highest_safe_speed_scale"] == "1.5"
     assert dict(zip(head, lines[2], strict=True))["highest_safe_speed_scale"] == ""
+
+
+def test_the_table_counts_invalid_runs_apart_and_answers_in_mm_per_s():
+    sweep = sweep_from_dict(TABLE_DOC)
+    rows = [_row("00000", 0.5, "A", 4.0, 100, 10), _row("00001", 0.5, "A", 2.0, 150, 20),
+            _row("00002", 0.5, "A", 1.3333333333, 200, 30), _row("00003", 0.5, "A", 1.0, 250, 20),
+            # B: invalid at its own speed (scaling 1), valid and safe above it.
+            _row("00004", 0.5, "B", 4.0, 100, 0), _row("00005", 0.5, "B", 2.0, 100, 0),
+            _row("00006", 0.5, "B", 1.3333333333, 100, 0), _row("00007", 0.5, "B", 1.0, 100, 0)]
+    rows[5] = {**rows[5], "valid": "False", "invalid_reason": "joint speed: wrist_3_joint 17.3x rated"}
+    a, b = risk_map.table(sweep, rows)
+    # A: every run valid and safe: at least scaling 2, at 800 / 1 = 800 mm/s at contact (1000 mm/s peak).
+    assert (a["highest_safe_speed_scale"], a["highest_safe_tcp_speed_mm_s"]) == (2.0, 800.0)
+    assert a["highest_safe_peak_tcp_speed_mm_s"] == 1000.0 and a["note"].startswith("at least")
+    assert (a["runs"], a["valid_runs"], a["invalid_runs"], a["valid"]) == (4, 4, 0, True)
+    # The formula's speed for the UR3 (8.63 kg, no payload), a clamped hand: the quasi-static 140 N,
+    # mu = (1/0.6 + 1/4.315)^-1 = 0.5268 kg, k = 75 N/mm: 140 / sqrt(0.5268 x 75000) = 0.7043 m/s.
+    assert a["iso_pfl_contact"] == "quasi-static"
+    assert a["iso_pfl_speed_mm_s"] == pytest.approx(704.3, abs=0.5)
+    # B: the invalid run at scaling 1 (400 mm/s at contact) caps it at 0.5 (200 mm/s), though 1.5 and 2 pass.
+    assert (b["highest_safe_speed_scale"], b["highest_safe_tcp_speed_mm_s"]) == (0.5, 200.0)
+    assert b["capped_by"].startswith("invalid at speed scale 1 (400 mm/s at contact) (joint speed: wrist_3_joint")
+    assert (b["valid_runs"], b["invalid_runs"], b["invalid_reasons"]) == (3, 1, "joint speed 1")
+    assert b["non_monotone"] is True
+    # Its verdict at its own speed is no verdict: valid False, no forces, no within/over.
+    assert b["valid"] is False and b["invalid_reason"].startswith("joint speed")
+    assert b["peak_contact_force_N"] is None and b["peak_within_transient_limit"] is None
+    # Nothing valid at the slowest speed: "none of the tested speeds (lowest ...)", never "below 0.00".
+    rows[4] = {**rows[4], "valid": "False", "invalid_reason": "penetration: 35 mm"}
+    _, b = risk_map.table(sweep, rows)
+    assert b["highest_safe_speed_scale"] is None
+    assert b["note"].startswith("none of the tested speeds (lowest 200 mm/s at contact, speed scale 0.5)")
+    assert "below 0.00" not in risk_map.csv_text([b])
 
 
 def test_the_figure_hides_nothing_and_colours_by_the_highest_safe_speed(captured, tmp_path):

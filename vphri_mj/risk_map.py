@@ -41,7 +41,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from . import iso, tables
+from .errors import ConfigError, VphriError
 
 #: The key of the grid axis, and the run parameters (table columns) its grid coordinates become.
 KEY = "wall.pos"
@@ -176,33 +177,6 @@ def shaping(params: dict[str, Any]) -> dict[str, Any]:
             or k == "wall.size"}
 
 
-# --- the highest safe speed scaling --------------------------------------------------------------------
-
-def highest_safe(points: list[tuple[float, bool | None]]) -> tuple[float | None, str, bool]:
-    """(highest safe speed scaling, note, non-monotone) from (speed scaling, safe) pairs, safe None for
-    a run that failed. The highest safe value is the largest speed scaling such that it and every lower
-    one tried are safe (a failed run is not known to be safe: it ends the chain); None when the slowest
-    is not. Non-monotone: a speed above an unsafe (or failed) one is safe again."""
-    pts = sorted(points)
-    best, broken, non_monotone = None, False, False
-    for s, safe in pts:
-        if safe and not broken:
-            best = s
-        elif safe and broken:
-            non_monotone = True
-        else:
-            broken = True
-    if best is None:
-        note = f"none: the slowest speed scaling tried ({pts[0][0]:g}) is not safe" if pts else "no runs"
-    elif not broken:
-        note = f"at least: every speed scaling tried is safe (up to {best:g})"
-    else:
-        note = ""
-    if non_monotone:
-        note = (note + "; " if note else "") + "non-monotone: a faster run is safe again above an unsafe one"
-    return best, note, non_monotone
-
-
 # --- the table ---------------------------------------------------------------------------------------
 
 def _num(x) -> float:
@@ -246,11 +220,14 @@ def speed_scale(row: dict, key: str | None, reference_t_final: dict[str, float])
 
 
 #: risk_map.csv's columns, units in their names as the sweep tables have them.
-CSV_COLUMNS = ("base", "robot", "along_fraction", "across_m", "up_m", "x_m", "y_m", "z_m", "yaw_rad", "body_region",
-               "mount", "case", "iso_transient_limit_N", "iso_quasi_static_limit_N", "verdict_speed_scale",
-               "peak_contact_force_N", "final_contact_force_N", "peak_over_transient_limit",
-               "peak_within_transient_limit", "final_within_quasi_static_limit", "max_peak_over_transient_limit",
-               "speed_scales_tried", "highest_safe_speed_scale", "non_monotone", "status", "note")
+CSV_COLUMNS = ("base", "robot", "robot_moving_mass_kg", "payload_kg", "along_fraction", "across_m", "up_m", "x_m",
+               "y_m", "z_m", "yaw_rad", "body_region", "mount", "case", "iso_transient_limit_N",
+               "iso_quasi_static_limit_N", "verdict_speed_scale", "valid", "invalid_reason", "peak_contact_force_N",
+               "final_contact_force_N", "peak_over_transient_limit", "peak_within_transient_limit",
+               "final_within_quasi_static_limit", "max_peak_over_transient_limit", "speed_scales_tried", "runs",
+               "valid_runs", "invalid_runs", "invalid_reasons", "highest_safe_speed_scale",
+               "highest_safe_tcp_speed_mm_s", "highest_safe_peak_tcp_speed_mm_s", "lowest_tcp_speed_mm_s",
+               "iso_pfl_speed_mm_s", "iso_pfl_contact", "capped_by", "non_monotone", "status", "note")
 
 
 def table(sweep, rows: list[dict]) -> list[dict]:
@@ -261,6 +238,7 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     fastest tried (``verdict_speed_scale`` says which); ``max_peak_over_transient_limit`` is the worst
     over every speed tried. A position whose runs all failed (e.g. the arm starts inside the body part)
     has status "failed" and the first run's error as its note."""
+    from .pfl import robot_mass
     from .sweep import base_configs, robot_facts
 
     key = speed_key(sweep)
@@ -269,6 +247,12 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     own = {label: own_scale(cfg, key) for label, cfg in cfgs.items()}
     single = _single_label(sweep, cfgs)
     robots = {label: robot_facts(cfg)["robot"] for label, cfg in cfgs.items()}
+    masses = {}
+    for label, cfg in cfgs.items():
+        try:
+            masses[label] = robot_mass(cfg)
+        except VphriError:  # its runs fail and say why
+            masses[label] = None
     groups: dict[tuple, list[dict]] = {}
     for r in sorted(rows, key=lambda r: r["run_id"]):
         label = r.get("base", "")
@@ -283,42 +267,77 @@ def table(sweep, rows: list[dict]) -> list[dict]:
         first = runs[0]
         pos, euler = _vec(first.get("wall.pos")), _vec(first.get("wall.euler"))
         scales = [speed_scale(r, key, ref) for r in runs]
-        ok = [(s, r) for s, r in zip(scales, runs, strict=True) if r.get("status") == "ok"]
-        entry = {"base": base or single, "robot": robots.get(base), "along_fraction": _num(along),
+        valid = [(s, r) for s, r in zip(scales, runs, strict=True) if tables.is_valid(r)]
+        m = masses.get(base)
+        robot_m, payload = (_num(first.get("robot_moving_mass_kg")), _num(first.get("payload_kg")))
+        if not (math.isfinite(robot_m) and math.isfinite(payload)) and m is not None:
+            robot_m, payload = m.moving_mass_kg, m.payload_kg
+        pfl = iso.pfl_speed_for_mount(region, mount, robot_m, payload) if math.isfinite(robot_m) else None
+        tcp = {s: _num(r.get("tcp_speed_at_contact_mm_s")) for s, r in zip(scales, runs, strict=True)}
+
+        def shown(s, tcp=tcp):
+            return f"speed scale {s:g} ({_mm(tcp[s])} at contact)"
+
+        b = tables.highest_safe(list(zip(scales, runs, strict=True)), shown)
+        lowest = min((tcp[s] for s in scales if s == b.lowest and math.isfinite(tcp[s])), default=None)
+        if b.kind == "none":
+            note = (f"none of the tested speeds (lowest {_mm(lowest)} at contact, speed scale {b.lowest:g}): "
+                    f"{b.capped_by}")
+        elif b.kind == "at least":
+            note = f"at least: every speed scaling tried is valid and safe (up to {b.speed:g})"
+        else:
+            note = ""
+        if b.non_monotone:
+            note = (note + "; " if note else "") + "non-monotone: a faster run is safe again above an unsafe one"
+        at_best = [_num(r.get("tcp_speed_at_contact_mm_s")) for r in b.runs]
+        peak_best = [_num(r.get("peak_tcp_speed_mm_s")) for r in b.runs]
+        entry = {"base": base or single, "robot": first.get("robot") or robots.get(base),
+                 "robot_moving_mass_kg": robot_m if math.isfinite(robot_m) else None,
+                 "payload_kg": payload if math.isfinite(payload) else None, "along_fraction": _num(along),
                  "across_m": _num(across), "up_m": _num(up), "x_m": pos[0], "y_m": pos[1], "z_m": pos[2],
                  "yaw_rad": euler[2], "body_region": region, "mount": mount, "case": case,
-                 "speed_scales_tried": " ".join(f"{s:g}" for s in sorted(scales))}
-        if not ok:
-            entry.update(status="failed", note=first.get("error", ""), highest_safe_speed_scale=None,
-                         non_monotone=None)
+                 "speed_scales_tried": " ".join(f"{s:g}" for s in sorted(scales)),
+                 "runs": len(runs), "valid_runs": len(valid), "invalid_runs": len(runs) - len(valid),
+                 "invalid_reasons": tables.rules_text(tables.reason_rules(runs)),
+                 "iso_pfl_speed_mm_s": None if pfl is None else 1000.0 * pfl,
+                 "iso_pfl_contact": "transient" if mount == "transient" else "quasi-static",
+                 "highest_safe_speed_scale": b.speed, "capped_by": b.capped_by,
+                 "highest_safe_tcp_speed_mm_s": min(at_best) if at_best and all(map(math.isfinite, at_best))
+                 else None,
+                 "highest_safe_peak_tcp_speed_mm_s": max(peak_best) if peak_best and all(map(math.isfinite, peak_best))
+                 else None,
+                 "lowest_tcp_speed_mm_s": lowest, "non_monotone": b.non_monotone}
+        if all(r.get("status") != "ok" for r in runs):  # nothing ran (e.g. the arm starts inside the body part)
+            entry.update(status="failed", note=f"{len(runs)} run(s) failed: {first.get('error', '')}", valid=False,
+                         invalid_reason=tables.invalid_reason(first), non_monotone=None)
             out.append(entry)
             continue
+        ok = [(s, r) for s, r in zip(scales, runs, strict=True) if r.get("status") == "ok"]
         at = next(((s, r) for s, r in ok if abs(s - own[base]) < 1e-9), max(ok, key=lambda sr: sr[0]))
         verdict = at[1]
-        points = []
-        for s, r in zip(scales, runs, strict=True):
-            if r.get("status") != "ok":
-                points.append((s, None))
-                continue
-            points.append((s, bool(_bool(r.get("peak_within_transient_limit")))
-                           and bool(_bool(r.get("final_within_quasi_static_limit")))))
-        best, note, nm = highest_safe(points)
+        measured = tables.is_valid(verdict)  # an invalid run's forces are no verdict: left blank
         failed = [r for r in runs if r.get("status") != "ok"]
         if failed:
             note = (note + "; " if note else "") + f"{len(failed)} run(s) failed: {failed[0].get('error', '')}"
         entry.update({
             "iso_transient_limit_N": _num(verdict.get("iso_transient_limit_N")),
             "iso_quasi_static_limit_N": _num(verdict.get("iso_quasi_static_limit_N")),
-            "verdict_speed_scale": at[0],
-            "peak_contact_force_N": _num(verdict.get("peak_contact_force_N")),
-            "final_contact_force_N": _num(verdict.get("final_contact_force_N")),
-            "peak_over_transient_limit": _num(verdict.get("peak_over_transient_limit")),
-            "peak_within_transient_limit": _bool(verdict.get("peak_within_transient_limit")),
-            "final_within_quasi_static_limit": _bool(verdict.get("final_within_quasi_static_limit")),
-            "max_peak_over_transient_limit": max(_num(r.get("peak_over_transient_limit")) for _, r in ok),
-            "highest_safe_speed_scale": best, "non_monotone": nm, "status": "ok", "note": note})
+            "verdict_speed_scale": at[0], "valid": measured, "invalid_reason": tables.invalid_reason(verdict),
+            "peak_contact_force_N": _num(verdict.get("peak_contact_force_N")) if measured else None,
+            "final_contact_force_N": _num(verdict.get("final_contact_force_N")) if measured else None,
+            "peak_over_transient_limit": _num(verdict.get("peak_over_transient_limit")) if measured else None,
+            "peak_within_transient_limit": _bool(verdict.get("peak_within_transient_limit")) if measured else None,
+            "final_within_quasi_static_limit": _bool(verdict.get("final_within_quasi_static_limit")) if measured
+            else None,
+            "max_peak_over_transient_limit": max((_num(r.get("peak_over_transient_limit")) for _, r in valid),
+                                                 default=None),
+            "status": "ok", "note": note})
         out.append(entry)
     return out
+
+
+def _mm(v) -> str:
+    return f"{v:.0f} mm/s" if v is not None and math.isfinite(v) else "no contact"
 
 
 def _single_label(sweep, cfgs: dict) -> str:
@@ -371,16 +390,20 @@ def _marks(entries: list[dict], where, span: float) -> list[dict]:
         m = next((m for m in marks if math.hypot(m["x"] - x, m["y"] - y) < STACK * span), None)
         if m is None:
             m = {"x": x, "y": y, "value": math.inf, "ran": False, "failed": False, "none": False,
-                 "non_monotone": False, "bound": True}
+                 "non_monotone": False, "bound": True, "invalid": False, "capped": False}
             marks.append(m)
         if e["status"] != "ok":
             m["failed"] = True
             continue
         m["ran"] = True
         v = e["highest_safe_speed_scale"]
-        if v is None:
+        invalid_cap = str(e.get("capped_by") or "").startswith("invalid")
+        if v is None and invalid_cap:
+            m["invalid"] = True  # no verdict at the slowest speed: neither safe nor unsafe
+        elif v is None:
             m["none"] = True
         else:
+            m["capped"] |= invalid_cap
             if v < m["value"]:
                 m["bound"] = e["note"].startswith("at least")
             elif v == m["value"]:
@@ -449,6 +472,9 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
                 for m in _marks(sub, where, span):
                     if not m["ran"]:
                         ax.plot(m["x"], m["y"], marker="x", color="0.55", ms=8, mew=2, ls="none")
+                    elif m["invalid"] and not m["none"]:
+                        ax.plot(m["x"], m["y"], marker="s", mfc="white", mec="0.35", ms=9, ls="none", zorder=3)
+                        ax.plot(m["x"], m["y"], marker="x", color="0.35", ms=7, mew=1.8, ls="none", zorder=4)
                     elif m["none"]:
                         ax.plot(m["x"], m["y"], marker="X", color="k", ms=9, ls="none")
                     else:
@@ -457,6 +483,8 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
                                              linewidths=2.0 if m["non_monotone"] else 0, zorder=3)
                         if m["bound"]:
                             ax.plot(m["x"], m["y"], marker="o", color="white", ms=3, ls="none", zorder=4)
+                        if m["capped"]:
+                            ax.plot(m["x"], m["y"], marker="x", color="white", ms=5, mew=1.5, ls="none", zorder=4)
                 ax.set_title(f"case {case}, {region}: {view}", fontsize=9, color=palette.colour(case))
                 ax.grid(alpha=0.3)
             top.set_xlim(*xlim)
@@ -481,10 +509,16 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
                Line2D([], [], color="k", marker="X", ls="none", label="nothing tried is safe"),
                Line2D([], [], color="0.55", marker="x", mew=2, ls="none",
                       label="runs failed (e.g. the arm starts inside the body part)"),
+               Line2D([], [], color="0.35", marker="x", mew=1.8, ms=7, ls="none", mfc="white",
+                      label="no verdict: the slowest run is invalid (vphri_mj.validity)"),
+               Line2D([], [], color="0.6", marker="o", ms=9, ls="none", label="white x: an invalid run caps it"),
                Line2D([], [], color="0.6", marker="o", mec="k", mew=2, ms=9, ls="none", label="non-monotone column"),
                Line2D([], [], color="0.6", marker="o", mfc="white", ms=5, ls="none",
                       label="white centre: every speed tried is safe (a lower bound)")]
-    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=7.5, frameon=False)
+    # As many legend columns as fit the figure's width (about 3.4 in per entry at 7.5 pt: the longest
+    # label), so that the legend is never wider than the figure (it was clipped at both edges).
+    fig.legend(handles=handles, loc="outside lower center", ncol=max(1, int(fig.get_figwidth() // 3.4)),
+               fontsize=7.5, frameon=False)
     fig.suptitle(f"risk map ({name}{', base ' + base if base else ''}): highest safe speed scaling per body-part "
                  "position\n(where a view stacks positions, e.g. offsets up in the top view, the worst of them "
                  "shows)", fontsize=10)
