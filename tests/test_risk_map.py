@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from test_figures import check_layout
 
-from vphri_mj import iso, risk_map, tables
+from vphri_mj import risk_map, tables
 from vphri_mj.errors import ConfigError
 from vphri_mj.sweep import load_sweep, run_sweep, sweep_from_dict, sweep_to_toml, validate, with_base
 

@@ -317,7 +317,8 @@ def force_figure(sweep, rows: list[dict], ax, cases: list[str], averaged: bool):
                 for key in keys:
                     if key in iso.REGIONS:
                         a.hlines(limit_of(key), pos[key] - 0.35, pos[key] + 0.35, color=palette.REFERENCE,
-                                 ls=LIMIT_STYLE[limit_kind], lw=1.5, label=f"ISO/TS 15066 {limit_kind} limit of the region")
+                                 ls=LIMIT_STYLE[limit_kind], lw=1.5,
+                                 label=f"ISO/TS 15066 {limit_kind} limit of the region")
             elif region in iso.REGIONS:
                 a.axhline(limit_of(region), color=palette.REFERENCE, ls=LIMIT_STYLE[limit_kind], lw=1.5,
                           label=f"ISO/TS 15066 {limit_kind} limit of the region")

@@ -63,7 +63,12 @@ def rules_text(counts: Counter) -> str:
 
 
 def within_limits(row: dict) -> bool:
-    """The ISO/TS 15066 verdict of a valid run: peak within the transient limit, final within the quasi-static."""
+    """The ISO/TS 15066 verdict of a valid run: its ``within_limits`` (every contact episode of every body
+    part within its limit, and the final force within the quasi-static one: vphri_mj.result.verdict)
+    where the table has it; else the peak within the transient limit and the final force within the
+    quasi-static one."""
+    if "within_limits" in row:
+        return flag(row.get("within_limits")) is True
     return flag(row.get("peak_within_transient_limit")) is True and \
         flag(row.get("final_within_quasi_static_limit")) is True
 
