@@ -178,7 +178,9 @@ import sys, matplotlib
 before = matplotlib.get_backend()
 import vphri_mj.figures, vphri_mj.sweep_report
 from vphri_mj.sweep_report import envelope_figure
-env = [{"case": "A", "body_region": "hand", "safe_speed_m_s": 0.5, "note": "", "iso_pfl_speed_m_s": 1.4}]
+env = [{"case": "A", "body_region": "hand", "mount": "transient", "robot": "ur3", "robot_moving_mass_kg": 8.63,
+        "payload_kg": 0.0, "bound": "between", "safe_tcp_speed_mm_s": 500.0, "lowest_tcp_speed_mm_s": 300.0,
+        "iso_pfl_speed_mm_s": 1400.0, "invalid_points": []}]
 envelope_figure(env, "x").savefig(__import__("io").BytesIO(), format="png")
 assert "matplotlib.pyplot" not in sys.modules
 import vphri_mj.video
@@ -193,11 +195,12 @@ mediapy.compress_video([__import__("numpy").zeros((16, 16, 3), "uint8")] * 2, fp
 
 # --- sweep reports ----------------------------------------------------------------------------------
 
-#: Synthetic sweep rows: a peak force linear in the speed, F = c v, with c per case and region, so
-#: that the safe speed is known in closed form (v* = limit / c) and every kind of bound occurs.
+#: Synthetic sweep rows: a peak force linear in the TCP speed at contact, F = c v, with c per case and
+#: region, so that the highest safe tested speed is known (the fastest with c v within the limit) and
+#: every kind of bound occurs; case B's fastest hand run is invalid (joint speed over its rating).
 SPEEDS = (0.3, 0.5, 0.7, 0.9)
 SLOPE = {("A", "hand"): 700.0, ("A", "chest"): 200.0, ("A", "abdomen"): 1000.0,
-         ("B", "hand"): 500.0, ("B", "chest"): 250.0, ("B", "abdomen"): 200.0,
+         ("B", "hand"): 200.0, ("B", "chest"): 250.0, ("B", "abdomen"): 200.0,
          ("B-physical", "hand"): 600.0, ("B-physical", "chest"): 300.0, ("B-physical", "abdomen"): 900.0}
 
 
@@ -205,10 +208,16 @@ def _rows():
     rows = []
     for (case, region), c in SLOPE.items():
         for tf, v in zip((3.0, 2.0, 1.5, 1.0), SPEEDS, strict=True):
+            invalid = (case, region, v) == ("B", "hand", SPEEDS[-1])
             rows.append({"status": "ok", "case": case, "body_region": region, "wall.body_region": region,
-                         "trajectory.t_final": str(tf), "duration": str(tf), "impact_normal_speed_m_s": str(v),
+                         "trajectory.t_final": str(tf), "duration": str(tf), "robot": "ur3",
+                         "robot_moving_mass_kg": "8.63", "payload_kg": "0.0", "wall.mount": "transient",
+                         "tcp_speed_at_contact_mm_s": str(1000 * v), "peak_tcp_speed_mm_s": str(1100 * v),
                          "peak_contact_force_N": str(c * v), "final_contact_force_N": str(0.1 * c),
-                         "iso_transient_limit_N": str(iso.REGIONS[region].transient_N)})
+                         "peak_within_transient_limit": str(c * v <= iso.REGIONS[region].transient_N),
+                         "final_within_quasi_static_limit": str(0.1 * c <= iso.REGIONS[region].quasi_static_N),
+                         "valid": str(not invalid), "invalid_reason": "joint speed: wrist_3_joint 2x" if invalid
+                         else "", "iso_transient_limit_N": str(iso.REGIONS[region].transient_N)})
     return rows
 
 
@@ -221,61 +230,84 @@ def test_envelope_values_and_kinds_of_bound():
     for key, c in SLOPE.items():
         limit = iso.REGIONS[key[1]].transient_N
         e = env[key]
-        if c * SPEEDS[-1] <= limit:  # every speed passed: the fastest tried, as a lower bound
-            assert e["note"].startswith("at least") and e["safe_speed_m_s"] == SPEEDS[-1]
-        elif c * SPEEDS[0] > limit:  # every speed failed: the slowest tried, as an upper bound
-            assert e["note"].startswith("below") and e["safe_speed_m_s"] == SPEEDS[0]
-        else:  # F linear in v: the interpolation between the bracketing runs is exact
-            assert e["note"] == "" and e["safe_speed_m_s"] == pytest.approx(limit / c, rel=1e-12)
-    assert {e["note"].split(" (")[0] for e in env.values()} == {"", "at least", "below"}
+        safe = [v for v in SPEEDS if c * v <= limit]
+        if key == ("B", "hand"):  # safe at every valid speed; the invalid fastest caps it: not "at least"
+            assert e["bound"] == "between" and e["capped_by"].startswith("invalid at speed scale 1")
+            assert e["safe_tcp_speed_mm_s"] == pytest.approx(1000 * SPEEDS[-2]) and e["invalid_runs"] == 1
+        elif len(safe) == len(SPEEDS):  # every speed passed: the fastest tried, as a lower bound
+            assert e["bound"] == "at least" and e["safe_tcp_speed_mm_s"] == pytest.approx(1000 * SPEEDS[-1])
+        elif not safe:  # not even the slowest: none, never "below 0.00"
+            assert e["bound"] == "none" and e["safe_tcp_speed_mm_s"] is None
+            assert e["note"].startswith("none of the tested speeds (lowest 300 mm/s")
+        else:
+            assert e["bound"] == "between" and e["safe_tcp_speed_mm_s"] == pytest.approx(1000 * max(safe))
+    assert {e["bound"] for e in env.values()} == {"between", "at least", "none"}
 
 
 def test_sweep_report_uses_the_palette_and_shows_bounds_as_bounds(captured, tmp_path):
     written = sweep_report.report(SWEEP, _rows(), tmp_path)
-    assert {"envelope.png", "envelope.csv", "heatmap_A", "heatmap_B-physical"} <= set(written)
-    names = [k for k in written if not k.endswith(".csv")]
+    assert {"envelope.png", "envelope.csv", "envelope.txt", "heatmap_A", "heatmap_B-physical"} <= set(written)
+    names = [k for k in written if not k.endswith((".csv", ".txt"))]
     assert len(captured) == len(names)
     for fig, name in zip(captured, names, strict=True):
         check_layout(fig, name)
-    force_figs = captured[:2]
-    for fig in force_figs:  # one line per case, each in its colour, each legend entry once
-        ax = fig.axes[0]
-        labels = [line.get_label() for line in ax.get_lines()]
-        assert labels == ["case A", "case B", "case B-physical"]
-        assert [line.get_color() for line in ax.get_lines()] == [palette.colour(c) for c in ("A", "B", "B-physical")]
-        (legend,) = fig.legends
-        assert [t.get_text() for t in legend.get_texts()] == labels
+    # Force against T_f: a row of panels per body region (never averaged across regions), a line per
+    # case in its colour, the region's transient limit on the peak panel, its quasi-static one on the final.
+    force = captured[names.index("force_vs_trajectory.t_final+duration")]
+    regions = sorted({r for _, r in SLOPE})
+    assert len(force.axes) == 2 * len(regions)
+    for i, region in enumerate(regions):
+        peak_ax, final_ax = force.axes[2 * i], force.axes[2 * i + 1]
+        assert peak_ax.get_title().startswith(region) and final_ax.get_title().startswith(region)
+        cases = [line for line in peak_ax.get_lines() if line.get_label().startswith("case")]
+        assert [line.get_color() for line in cases] == [palette.colour(c) for c in ("A", "B", "B-physical")]
+        limits = [line for line in peak_ax.get_lines() if "limit" in line.get_label()]
+        assert [line.get_ydata()[0] for line in limits] == [iso.REGIONS[region].transient_N]
+        limits = [line for line in final_ax.get_lines() if "limit" in line.get_label()]
+        assert [line.get_ydata()[0] for line in limits] == [iso.REGIONS[region].quasi_static_N]
+        marks = [line for line in peak_ax.get_lines() if line.get_marker() == "x"]
+        assert len(marks) == (region == "hand")  # the invalid run: its own mark, in the hand's row only
+    # Case B's mean at T_f = 1 s on the hand is not drawn: its one run there is invalid.
+    (hand_b,) = [line for line in force.axes[2 * regions.index("hand")].get_lines() if line.get_label() == "case B"]
+    assert sorted(hand_b.get_xdata()) == [1.5, 2.0, 3.0]
+    legend = [t.get_text() for t in force.legends[0].get_texts()]
+    assert legend[:3] == ["case A", "case B", "case B-physical"] and any("invalid" in t for t in legend)
     env_fig = captured[-1]
     ax = env_fig.axes[0]
-    bars = ax.patches
     env = sweep_report.envelope(_rows())
-    assert len(bars) == len(env)
-    regions = sorted({e["body_region"] for e in env})
-    by_x = sorted(bars, key=lambda p: p.get_x())
-    for bar, e in zip(bars, env, strict=True):  # bars are drawn case by case, region by region
-        assert bar.get_height() == pytest.approx(e["safe_speed_m_s"])
+    drawn = [e for e in env if e["bound"] != "none"]
+    bars = ax.patches
+    assert len(bars) == len(drawn)
+    slots = sorted({f"{e['body_region']} (transient)" for e in env})
+    assert [t.get_text() for t in ax.get_xticklabels()] == slots
+    for bar, e in zip(bars, sorted(drawn, key=lambda e: (e["case"], e["body_region"])), strict=True):
+        assert bar.get_height() == pytest.approx(e["safe_tcp_speed_mm_s"])
         assert to_rgb(bar.get_edgecolor()) == pytest.approx(to_rgb(palette.colour(e["case"])))
-        hatch = {"": None, "at least": "//", "below": "xx"}[e["note"].split(" (")[0]]
-        assert bar.get_hatch() == hatch
+        assert bar.get_hatch() == {"between": None, "at least": "//"}[e["bound"]]
     # Gaps between regions: the last bar of a region ends well before the first of the next.
-    for r in range(len(regions) - 1):
+    by_x = sorted(bars, key=lambda p: p.get_x())
+    for r in range(len(slots) - 1):
         left = [p for p in by_x if r - 0.5 < p.get_x() + p.get_width() / 2 < r + 0.5]
         right = [p for p in by_x if r + 0.5 < p.get_x() + p.get_width() / 2 < r + 1.5]
-        assert min(p.get_x() for p in right) - max(p.get_x() + p.get_width() for p in left) > 0.15
-    # Every bound is said in words next to its arrow: one arrow per lower or upper bound.
+        if left and right:
+            assert min(p.get_x() for p in right) - max(p.get_x() + p.get_width() for p in left) > 0.15
+    # Every lower bound is said in words next to its arrow; every "none" in words.
     words = [t.get_text() for t in ax.texts]
-    n_bounds = sum(e["note"].startswith(("at least", "below")) for e in env)
-    assert sum(w.startswith(("at least", "below")) for w in words) == n_bounds
+    n_bounds = sum(e["bound"] == "at least" for e in env)
+    assert sum(w.startswith("at least") for w in words) == n_bounds
+    assert sum(w.startswith("none") for w in words) == sum(e["bound"] == "none" for e in env)
+    assert not any("below 0.00" in w for w in words)
     arrows = [c for c in ax.get_children() if type(c).__name__ == "Annotation"]
     assert len(arrows) == n_bounds
     legend_text = " ".join(t.get_text() for t in env_fig.legends[0].get_texts())
-    assert "at least" in legend_text and "below" in legend_text
+    assert "at least" in legend_text and "none" in legend_text and "invalid run" in legend_text
 
 
 def test_heat_map_axes_name_their_keys_and_units(captured, tmp_path):
     sweep = SimpleNamespace(name="sd", axes=(Axis(("case",)), Axis(("wall.stiffness",)), Axis(("wall.damping",))))
     rows = [{"status": "ok", "case": case, "wall.stiffness": str(ks), "wall.damping": str(d),
-             "peak_contact_force_N": str(math.sqrt(ks) * (1 + (case == "B"))), "final_contact_force_N": "1"}
+             "peak_contact_force_N": str(math.sqrt(ks) * (1 + (case == "B"))), "final_contact_force_N": "1",
+             "valid": str(not (case == "B" and ks == 4e4 and d == 40.0)), "invalid_reason": ""}
             for case in ("A", "B") for ks in (1e4, 4e4) for d in (0.0, 40.0)]
     written = sweep_report.report(sweep, rows, tmp_path)
     assert "envelope.png" not in written  # no case x region x speed: no envelope
@@ -287,6 +319,12 @@ def test_heat_map_axes_name_their_keys_and_units(captured, tmp_path):
         assert fig.axes[1].get_ylabel().startswith("peak contact force [N]")  # the colour bar
     # One colour scale for both cases, so that A's and B's maps compare.
     assert heat[0].axes[0].images[0].get_clim() == heat[1].axes[0].images[0].get_clim()
+    # B's invalid run (40 N/mm, 40 N s/m) is a hatched cell marked invalid, never a blank or a value.
+    ax = heat[1].axes[0]
+    assert np.ma.is_masked(ax.images[0].get_array()[1, 1])  # no value drawn for it
+    (cell,) = [p for p in ax.patches if p.get_hatch() == "xx"]
+    assert cell.get_xy() == (0.5, 0.5)
+    assert [t.get_text() for t in ax.texts if t.get_position() == (1, 1)] == ["invalid (1)"]
     assert sweep_report.key_unit("trajectory.t_final") == "s" and sweep_report.key_unit("case") is None
 
 

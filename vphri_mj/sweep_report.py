@@ -225,7 +225,7 @@ def envelope_lines(env: list[dict]) -> list[str]:
     out = []
     for e in env:
         if e["bound"] == "none":
-            safe = e["note"].split(":")[0]
+            safe = e["note"].split("; non-monotone")[0]
         else:
             safe = (f"{'at least ' if e['bound'] == 'at least' else ''}{_mm(e['safe_tcp_speed_mm_s'])} at contact "
                     f"(speed scale {e['safe_speed_scale']:g}, peak {_mm(e['safe_peak_tcp_speed_mm_s'])})")
@@ -323,6 +323,7 @@ def force_figure(sweep, rows: list[dict], ax, cases: list[str], averaged: bool):
                 a.axhline(limit_of(region), color=palette.REFERENCE, ls=LIMIT_STYLE[limit_kind], lw=1.5,
                           label=f"ISO/TS 15066 {limit_kind} limit of the region")
             a.set_ylim(bottom=0)
+            _ticks_inside(a)
             if not numeric:
                 a.set_xticks(range(len(keys)), [_tick(x) for x in keys], rotation=30, fontsize=7)
             a.set_xlabel(_axis_label(ax))
@@ -341,6 +342,12 @@ def force_figure(sweep, rows: list[dict], ax, cases: list[str], averaged: bool):
                  + ("mean of the valid runs over the other axes" if averaged else "valid runs")
                  + ("; x: invalid runs" if any_invalid else ""), fontsize=10)
     return fig
+
+
+def _ticks_inside(ax) -> None:
+    from .risk_map import _ticks_inside as inside  # one rule for the ticks of a panel with fixed limits
+
+    inside(ax)
 
 
 def _heatmaps(sweep, rows: list[dict], cases: list[str], others, out: Path) -> dict:
