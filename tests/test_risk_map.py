@@ -374,6 +374,17 @@ def _read(path):
         return list(csv.DictReader(f))
 
 
+def _by_hand(scales, runs):
+    """The highest speed scaling whose run and every slower one are valid and within both limits."""
+    best = None
+    for s, r in zip(scales, runs, strict=True):
+        if not (r["status"] == "ok" and r["valid"] == "True" and r["peak_within_transient_limit"] == "True"
+                and r["final_within_quasi_static_limit"] == "True"):
+            break
+        best = s
+    return best
+
+
 @pytest.mark.slow
 def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     distributed = pytest.importorskip("distributed")
@@ -389,11 +400,12 @@ def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     assert start["status"] == "failed" and "starts inside" in start["note"]
     assert mid["status"] == "ok" and mid["speed_scales_tried"] == "1 2"
     runs = [r for r in _read(tmp_path / "local" / "results.csv") if r["wall.pos.along"] == "0.5"]
-    safe = [r["peak_within_transient_limit"] == "True" and r["final_within_quasi_static_limit"] == "True"
-            for r in runs]
-    expected = risk_map.highest_safe(list(zip([1.0, 2.0], safe, strict=True)))[0]
+    expected = _by_hand([1.0, 2.0], runs)
     assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
-    assert float(mid["peak_contact_force_N"]) == float(runs[0]["peak_contact_force_N"])  # scaling 1: T_f 2 s
+    if runs[0]["valid"] == "True":  # the verdict run's forces (blank for an invalid one)
+        assert float(mid["peak_contact_force_N"]) == float(runs[0]["peak_contact_force_N"])
+    else:
+        assert mid["peak_contact_force_N"] == "" and mid["valid"] == "False"  # scaling 1: T_f 2 s
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda *_: None)
@@ -458,11 +470,12 @@ def test_a_task_base_with_its_speed_scale_axis(tmp_path):
     assert mid["status"] == "ok" and mid["speed_scales_tried"] == "0.3 0.5"
     assert mid["verdict_speed_scale"] == "0.5"  # the preset's own speed scaling
     runs = [r for r in _read(tmp_path / "out" / "results.csv") if r["wall.pos.along"] == "0.45"]
-    safe = [r["peak_within_transient_limit"] == "True" and r["final_within_quasi_static_limit"] == "True"
-            for r in runs]
-    expected = risk_map.highest_safe(list(zip([0.3, 0.5], safe, strict=True)))[0]
+    expected = _by_hand([0.3, 0.5], runs)
     assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
-    assert float(mid["peak_contact_force_N"]) == float(runs[1]["peak_contact_force_N"])
+    if runs[1]["valid"] == "True":  # the verdict run's forces (blank for an invalid one)
+        assert float(mid["peak_contact_force_N"]) == float(runs[1]["peak_contact_force_N"])
+    else:
+        assert mid["peak_contact_force_N"] == "" and mid["valid"] == "False"
 
 
 def test_a_mount_axis_keeps_the_mounts_apart():
