@@ -26,9 +26,14 @@ parent process when the sweep is validated (``sweep.validate``): the worker gets
 and ``wall.euler`` values. A grid point where the arm would start inside the body part fails that run
 with the placement check's reason (a finding of the map, not an error of the file).
 
-The report (``write``): for each base, position, body region and case, the ISO/TS 15066 verdict at
-the task's own speed and the highest safe speed scaling (``highest_safe``), as ``risk_map.csv`` and
-``risk_map.png`` (a top view and a side view developed along the path, one column per case).
+The report (``write``): for each base, position, body region, mount and case, the ISO/TS 15066 verdict
+at the task's own speed (blank, with ``valid`` False and its reason, where that run is invalid) and the
+highest safe speed scaling over valid runs only (vphri_mj.tables.highest_safe: every run at that scaling
+or slower valid and within both limits; ``capped_by`` names the run above it), with the TCP speed at
+contact [mm/s] of that run and the PFL formula's speed for the base's own robot (M, payload), region and
+mount, and the counts of valid and invalid runs with their reasons; as ``risk_map.csv`` and
+``risk_map.png`` (a top view and a side view developed along the path, one column per case; a position
+without a valid verdict is its own mark).
 """
 
 from __future__ import annotations
@@ -236,8 +241,9 @@ def table(sweep, rows: list[dict]) -> list[dict]:
     The verdict (peak, final, their limits and ``peak_over_transient_limit``) is the run at the base's
     own speed (its task.speed_scale; speed scaling 1 on a T_f axis) where it was tried, else at the
     fastest tried (``verdict_speed_scale`` says which); ``max_peak_over_transient_limit`` is the worst
-    over every speed tried. A position whose runs all failed (e.g. the arm starts inside the body part)
-    has status "failed" and the first run's error as its note."""
+    over every valid speed tried. Where the verdict's run is invalid, its forces and flags are blank
+    (None) and ``valid`` is False with its reason. A position whose runs all failed (e.g. the arm starts
+    inside the body part) has status "failed" and the first run's error as its note."""
     from .pfl import robot_mass
     from .sweep import base_configs, robot_facts
 

@@ -1,10 +1,21 @@
 """A finished sweep's report: plots of peak and final force against each axis, a heat map of two
 axes, and, where the sweep has case, body region and speed, the ISO/TS 15066 safe-speed envelope.
 
-With the robot as an axis (a sweep over the base scenario, whose table has a ``robot`` column), the
-envelope is per robot, case and body region, each robot's ISO/TS 15066 PFL speed computed with its
-own moving mass (the table's ``robot_moving_mass_kg``) and payload 0 (the sweeps carry none), and
-one figure compares the robots (``envelope_robots.png``) instead of ``envelope.png``.
+Everything is from valid runs only (vphri_mj.tables, vphri_mj.validity): an invalid run is never safe or
+unsafe; tables count invalid runs with their reasons, and every figure draws them as their own mark
+(INVALID: an x; a hatched "invalid" cell in a heat map), never as a blank or a value.
+
+The envelope (``envelope``: envelope.csv, envelope.json, envelope.txt, envelope.png) is per robot, case,
+body region and mount: the highest safe speed (the conservative bound of vphri_mj.tables.highest_safe)
+as the task's speed scale and the TCP speed at contact [mm/s] (vphri_mj.pfl: the flange's speed when
+the arm met the body part, in the unit a robot's TCP speed is set in; its peak over the run beside it),
+beside the ISO/TS 15066 PFL formula's speed for the same robot (its own moving mass M and payload m_L,
+the table's ``robot_moving_mass_kg`` and ``payload_kg``), region and mount. With the robot as an axis
+(a sweep over the base scenario), one figure compares the robots (``envelope_robots.png``) instead of
+``envelope.png``. envelope.txt holds the envelope in words, a line per entry.
+
+The force plots (``force_figure``) have a row per body region, so that regions with different limits are
+never averaged together, each with the region's transient and quasi-static limits drawn.
 
 With a position grid (an axis ``key = "wall.pos"`` with ``grid = {...}``), the report is the risk map
 (vphri_mj.risk_map: ``risk_map.csv`` and ``risk_map.png``) and the force plots of the other axes.
