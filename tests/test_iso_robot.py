@@ -134,3 +134,15 @@ def test_the_tcp_speed_of_a_base_turn_is_omega_times_the_flanges_radius():
     assert part["pfl_speed_m_s"] == pytest.approx(_hand_pfl(17.70, 0.0, "chest", 280.0), rel=1e-9)
     assert part["pfl_contact"] == "transient"
     assert s["robot"] == "ur5e" and s["iso_robot_reduced_mass_kg"] == pytest.approx(8.85, abs=1e-6)
+
+
+def test_a_robot_file_without_a_flange_site_has_no_tcp_speed_and_no_carried_mass(tmp_path):
+    scene = _copy_with_payload(tmp_path, GRIPPER)
+    cfg = SimpleNamespace(robot=RobotConfig(model=scene, joints=robot("ur5e").joints))  # no flange site named
+    m = pfl.robot_mass(cfg)
+    # Without a flange there is no "beyond the flange": every moving body is the arm's M.
+    assert m.carried_kg == 0.0 and m.moving_mass_kg == pytest.approx(17.70 + 1.25, abs=1e-9)
+    n = 3
+    rec = {"t": np.arange(n) * 0.001, "q": np.zeros((n, 6)), "qd": np.ones((n, 6)), "n_contacts": np.ones(n)}
+    s = pfl.summary(cfg, rec, [])
+    assert s["tcp_speed_at_contact_mm_s"] is None and s["peak_tcp_speed_mm_s"] is None and s["body_parts"] == []
