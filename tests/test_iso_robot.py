@@ -138,6 +138,8 @@ def test_the_tcp_speed_of_a_base_turn_is_omega_times_the_flanges_radius():
 
 def test_a_robot_file_without_a_flange_site_has_no_tcp_speed_and_no_carried_mass(tmp_path):
     scene = _copy_with_payload(tmp_path, GRIPPER)
+    arm = tmp_path / "ur5e" / "ur5e.xml"  # its flange site renamed: not the default attachment_site
+    arm.write_text(arm.read_text().replace('name="attachment_site"', 'name="tool_mark"'))
     cfg = SimpleNamespace(robot=RobotConfig(model=scene, joints=robot("ur5e").joints))  # no flange site named
     m = pfl.robot_mass(cfg)
     # Without a flange there is no "beyond the flange": every moving body is the arm's M.
