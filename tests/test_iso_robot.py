@@ -148,3 +148,21 @@ def test_a_robot_file_without_a_flange_site_has_no_tcp_speed_and_no_carried_mass
     rec = {"t": np.arange(n) * 0.001, "q": np.zeros((n, 6)), "qd": np.ones((n, 6)), "n_contacts": np.ones(n)}
     s = pfl.summary(cfg, rec, [])
     assert s["tcp_speed_at_contact_mm_s"] is None and s["peak_tcp_speed_mm_s"] is None and s["body_parts"] == []
+
+
+def test_a_run_of_a_copy_with_a_payload_says_its_own_m_and_payload(tmp_path):
+    """summary.json of a short free-motion run (no wall) on the UR5e copy carrying the 1.25 kg gripper
+    and a configured 0.5 kg workpiece: M = 17.70 kg, m_L = 1.75 kg, m_R = 8.85 + 1.75 = 10.60 kg."""
+    import vphri_mj
+
+    scene = _copy_with_payload(tmp_path, GRIPPER)
+    cfg = vphri_mj.load_scenario("ur5e-A", {"robot.model": scene, "robot.joints": list(robot("ur5e").joints),
+                                            "robot.payload_kg": 0.5, "wall.enabled": False, "duration": 0.2})
+    s = vphri_mj.simulate(cfg).summary()
+    assert s["robot"] == "scene"  # a file's stem
+    assert s["robot_moving_mass_kg"] == pytest.approx(17.70, abs=1e-6)
+    assert s["payload_kg"] == pytest.approx(1.75, abs=1e-6)
+    assert (s["payload_in_model_kg"], s["payload_configured_kg"]) == (pytest.approx(1.25, abs=1e-6), 0.5)
+    assert s["iso_robot_reduced_mass_kg"] == pytest.approx(10.60, abs=1e-6)
+    assert s["tcp_speed_at_contact_mm_s"] is None  # no contact
+    assert s["peak_tcp_speed_mm_s"] > 0
