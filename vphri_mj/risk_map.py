@@ -227,12 +227,13 @@ def speed_scale(row: dict, key: str | None, reference_t_final: dict[str, float])
 #: risk_map.csv's columns, units in their names as the sweep tables have them.
 CSV_COLUMNS = ("base", "robot", "robot_moving_mass_kg", "payload_kg", "along_fraction", "across_m", "up_m", "x_m",
                "y_m", "z_m", "yaw_rad", "body_region", "mount", "case", "iso_transient_limit_N",
-               "iso_quasi_static_limit_N", "verdict_speed_scale", "valid", "invalid_reason", "peak_contact_force_N",
-               "final_contact_force_N", "peak_over_transient_limit", "peak_within_transient_limit",
-               "final_within_quasi_static_limit", "max_peak_over_transient_limit", "speed_scales_tried", "runs",
-               "valid_runs", "invalid_runs", "invalid_reasons", "highest_safe_speed_scale",
-               "highest_safe_tcp_speed_mm_s", "highest_safe_peak_tcp_speed_mm_s", "lowest_tcp_speed_mm_s",
-               "iso_pfl_speed_mm_s", "iso_pfl_contact", "capped_by", "non_monotone", "status", "note")
+               "iso_quasi_static_limit_N", "verdict_speed_scale", "valid", "invalid_reason", "verdict",
+               "peak_contact_force_N", "final_contact_force_N", "peak_over_transient_limit",
+               "peak_within_transient_limit", "final_within_quasi_static_limit", "max_peak_over_transient_limit",
+               "speed_scales_tried", "runs", "valid_runs", "invalid_runs", "invalid_reasons",
+               "highest_safe_speed_scale", "highest_safe_tcp_speed_mm_s", "highest_safe_peak_tcp_speed_mm_s",
+               "lowest_tcp_speed_mm_s", "iso_pfl_speed_mm_s", "iso_pfl_contact", "capped_by", "non_monotone",
+               "status", "note")
 
 
 def table(sweep, rows: list[dict]) -> list[dict]:
@@ -329,6 +330,7 @@ def table(sweep, rows: list[dict]) -> list[dict]:
             "iso_transient_limit_N": _num(verdict.get("iso_transient_limit_N")),
             "iso_quasi_static_limit_N": _num(verdict.get("iso_quasi_static_limit_N")),
             "verdict_speed_scale": at[0], "valid": measured, "invalid_reason": tables.invalid_reason(verdict),
+            "verdict": verdict.get("verdict") or None,  # the governing contact in words (result.verdict)
             "peak_contact_force_N": _num(verdict.get("peak_contact_force_N")) if measured else None,
             "final_contact_force_N": _num(verdict.get("final_contact_force_N")) if measured else None,
             "peak_over_transient_limit": _num(verdict.get("peak_over_transient_limit")) if measured else None,
