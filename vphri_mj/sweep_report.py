@@ -406,7 +406,7 @@ def _heatmaps(sweep, rows: list[dict], cases: list[str], others, out: Path) -> d
         axh.set_yticks(range(len(ys)), [_tick(y) for y in ys], fontsize=8)
         axh.set_xlabel(_axis_label(ax_x))
         axh.set_ylabel(_axis_label(ax_y))
-        fig.colorbar(im, ax=axh, label="peak contact force [N], valid runs" + (", mean over the other axes"
+        fig.colorbar(im, ax=axh, label="peak contact force [N], valid runs" + ("\nmean over the other axes"
                      if averaged else "") + (", one scale for every case" if len(grids) > 1 else ""))
         if bad:
             fig.legend(handles=[Patch(facecolor="0.85", edgecolor="0.35", hatch="xx",
