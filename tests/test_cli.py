@@ -1,5 +1,6 @@
 """The `vphri` command line end to end, in temporary directories."""
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -163,6 +164,37 @@ def test_sweep_command(tmp_path, capsys):
     assert cli.main(["sweep", str(bad), "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "Did you mean 'wall.stiffness'" in err
+
+
+def test_preset_prints_a_built_in_sweep_that_loads_as_the_same_sweep(tmp_path, capsys):
+    from vphri_mj.sweep import load_sweep, sweep_names
+
+    assert "speed-envelope" in sweep_names()
+    for name in sweep_names():
+        assert cli.main(["preset", name]) == 0
+        text = capsys.readouterr().out
+        assert f'name = "{name}"' in text and "[[axis]]" in text
+        mine = tmp_path / f"{name}.toml"
+        mine.write_text(text)
+        assert dataclasses.replace(load_sweep(mine), source="") == dataclasses.replace(load_sweep(name), source="")
+    assert cli.main(["preset", "speed-envelop"]) == 2
+    err = capsys.readouterr().err
+    assert "Did you mean 'speed-envelope'?" in err and "Sweeps: " in err
+
+
+def test_a_warning_of_every_run_is_printed_once_with_its_count(tmp_path, capsys):
+    """A 4 ms timestep resolves the UR3's wrist PD modes coarsely (stability number 2 dt / dt_max
+    above 0.5: stability.check warns in every run); three runs give one line per message."""
+    path = tmp_path / "s.toml"
+    path.write_text('name = "s"\nbase = "paper-A-free"\n[[axis]]\nkey = "timestep"\nvalues = [0.004]\n'
+                    '[[axis]]\nkey = "duration"\nvalues = [0.02, 0.04, 0.06]\n')
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    assert "3/3 done in all" in captured.out
+    lines = [line for line in captured.err.splitlines() if "warning" in line]
+    wrist_3 = [line for line in lines if "PD on wrist_3_joint" in line]
+    assert len(wrist_3) == 1 and wrist_3[0].startswith("vphri: warning (3 runs): PD on wrist_3_joint"), lines
+    assert lines and all(line.startswith("vphri: warning (3 runs): ") for line in lines), lines
 
 
 def test_a_closed_pipe_is_not_an_error():

@@ -195,9 +195,23 @@ def _cmd_robots(args) -> int:
 
 
 def _cmd_preset(args) -> int:
+    import difflib
+
+    from .errors import NameLookupError
     from .robots import builtin_names, starter
     from .scenario_io import preset, preset_names, preset_path, scenario_to_toml
+    from .sweep import SWEEP_DIR, sweep_names
 
+    if args.name not in preset_names() and args.name in sweep_names():  # a built-in sweep: its file as it is
+        usage = ["# A built-in sweep. Save as mine.toml, edit, and run with `vphri sweep mine.toml` (the output",
+                 f"# goes to vphri-out/sweeps/mine/); `vphri sweep {args.name}` runs it as it is.", ""]
+        sys.stdout.write("\n".join(usage) + (SWEEP_DIR / f"{args.name}.toml").read_text())
+        return 0
+    if args.name not in preset_names() and args.name not in builtin_names():
+        close = difflib.get_close_matches(args.name, [*preset_names(), *sweep_names(), *builtin_names()], n=1)
+        raise NameLookupError(f"unknown preset {args.name!r}." + (f" Did you mean {close[0]!r}?" if close else "")
+                              + f" Scenario presets: {', '.join(preset_names())}. Sweeps: {', '.join(sweep_names())}."
+                              f" Robots: {', '.join(builtin_names())}.")
     if args.name not in preset_names() and args.name in builtin_names():  # a robot: its derived parameters
         header = [f"# A starting scenario for the {args.name}: case B from the model's home pose, a 0.5 rad turn of",
                   "# joint 1, no wall. The per-joint values below are derived (docs/paper-notes.md, \"Other robots:",
@@ -249,7 +263,7 @@ def _cmd_view(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .progress import Progress
-    from .sweep import base_label, load_sweep, run_sweep, with_base
+    from .sweep import base_label, load_sweep, run_sweep, warning_lines, with_base
 
     sweep = load_sweep(args.sweep)
     default = sweep.name
@@ -261,7 +275,7 @@ def _cmd_sweep(args) -> int:
 
     def progress(done, total):
         if bar["p"] is None:
-            bar["p"] = Progress(f"sweep {sweep.name}", total)
+            bar["p"] = Progress(f"sweep {sweep.name}", total, unit="runs")
         bar["p"](done - 1)
 
     def log(line):
@@ -285,6 +299,9 @@ def _cmd_sweep(args) -> int:
             print(f"  {name}: {path}")
         if not summary["complete"]:
             print("run the same command again to do the missing runs")
+        sys.stdout.flush()  # the runs' warnings after the summary, each message once with its count of runs
+        for line in warning_lines(summary.get("warnings", {})):
+            print(f"vphri: {line}", file=sys.stderr)
     if summary["interrupted"] or held.received:
         _ignore_further_interrupts()
         return 130
@@ -397,7 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("robots", help="list the robots a scenario can choose ([robot] model = NAME)")
     p.set_defaults(func=_cmd_robots)
 
-    p = sub.add_parser("preset", help="print a preset as TOML (or a robot's starting scenario, derived values)")
+    p = sub.add_parser("preset", help="print a preset or a built-in sweep as TOML (or a robot's starting scenario, "
+                                      "derived values)")
     p.add_argument("name")
     p.set_defaults(func=_cmd_preset)
 
