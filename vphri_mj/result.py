@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import episodes, iso, limits, settling, validity
+from . import episodes, iso, limits, pfl, settling, validity
 from .config import ScenarioConfig
 from .outputs import atomic_write, atomic_write_text
 from .recording import Recording
@@ -156,6 +156,7 @@ class Result:
             out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
         out["worst_body_part"] = bad["name"] if bad else None
         out["body_parts"] = copy.deepcopy(self.parts)  # withhold() may change them: the Result's stay as made
+        out.update(pfl.summary(cfg, rec, out["body_parts"]))  # issue 20: the scenario's robot in the PFL formula
         out["free_motion_margin"] = (cfg.detection.threshold - np.max(out["max_g_before_contact"])).item()
         out.update(settling.metrics(cfg, rec))
         from .robots import robot
