@@ -297,6 +297,9 @@ def _cmd_sweep(args) -> int:
         print(f"results: {summary['results']} (with sweep.toml, its base scenario(s) and run.json beside it)")
         for name, path in summary.get("report", {}).items():
             print(f"  {name}: {path}")
+        envelope = summary.get("report", {}).get("envelope.txt")
+        if envelope is not None and Path(envelope).is_file():  # the answer in words: the safe speed per region
+            print(Path(envelope).read_text(), end="")
         if not summary["complete"]:
             print("run the same command again to do the missing runs")
         sys.stdout.flush()  # the runs' warnings after the summary, each message once with its count of runs

@@ -32,10 +32,11 @@ A robot changes the per-joint vectors (their lengths, the derived values of docs
 and where the wall stands, so it cannot be one key set on one base: each run's scenario is built
 from its own base with the other axes' keys set on top (the base's resolved values, e.g. a derived
 Kmax, stay as its base resolved them: one controller per robot, tried at every value of the other
-axes). The table's ``base`` column holds each base's label (the preset name, or a file's stem) and
-two more columns say which robot it is: ``robot`` (the robot's name, vphri robots) and
-``robot_moving_mass_kg`` (its moving mass, for ISO/TS 15066's PFL formula in the report). Every
-other axis's key must exist in every base (an error names the axis and the base).
+axes). The table's ``base`` column holds each base's label (the preset name, or a file's stem).
+Every table, with a base axis or without, says which robot each run drives: ``robot`` (the robot's
+name, vphri robots), ``robot_moving_mass_kg`` and ``payload_kg`` (M and m_L of ISO/TS 15066's PFL
+formula in the report: vphri_mj.pfl). Every other axis's key must exist in every base (an error
+names the axis and the base).
 
 The body part's position as an axis (vphri_mj.risk_map): ``key = "wall.pos"`` with ``grid = { along
 = [...], across = [...], up = [...] }``, a grid near the task's flange path, expanded by ``validate``
