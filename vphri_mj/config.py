@@ -34,6 +34,8 @@ TRIGGERS = tuple(codes.TRIGGERS)
 #: "q0", the rotor at q0 too (zero deflection: the link first sags onto its spring); "rotor-zero",
 #: every rotor at 0 rad (deflection -q0, which then decreases: the paper's Fig. 8 first zone).
 STARTS = ("equilibrium", "q0", "rotor-zero")
+#: joint.rotor_speed_limit's names (or one number per joint [rad/s]).
+ROTOR_SPEED_LIMITS = ("none", "rated")
 ORDERS = (5, 6, 7)
 
 
@@ -222,6 +224,11 @@ class JointConfig:
     trigger: str = "deflection"  # "deflection": K on theta - q (Eq. 11); "gravity-aware": beyond the tau_hat one
     damping: tuple[float, ...] | float = 0.0  # spring damping D_s [Nm s/rad]: F = K d + D_s d_dot; 0: none (paper)
     start: str = "equilibrium"  # theta(0) [rad]: "equilibrium" (q0 + static deflection), "q0" or "rotor-zero" (0)
+    # The drive's speed limit on the rotor (the virtual motor) [rad/s, joint side]: "none" (the paper's
+    # unlimited rotor), "rated" (the robot's rated joint speeds, vphri_mj.robots: Robot.speed_limit, from
+    # the datasheets) or one number per joint. A rotor driven past it is held at it, the drive's torque
+    # reduced (never beyond the motor's torque limit) to what keeps it there (vphri_mj/spring.py).
+    rotor_speed_limit: str | tuple[float, ...] = "none"
     custom: StiffnessLaw | None = None  # a user law object (law = "custom"); not stored in TOML
 
     def __post_init__(self):
@@ -242,9 +249,29 @@ class JointConfig:
         if self.rotor_inertia is not None:
             object.__setattr__(self, "rotor_inertia", _vec("joint.rotor_inertia", self.rotor_inertia, positive=True))
         object.__setattr__(self, "damping", _vec("joint.damping", self.damping, nonneg=True))
+        if isinstance(self.rotor_speed_limit, str):
+            _choice("joint.rotor_speed_limit", self.rotor_speed_limit, ROTOR_SPEED_LIMITS)
+        else:
+            limit = _vec("joint.rotor_speed_limit", self.rotor_speed_limit, positive=True)
+            object.__setattr__(self, "rotor_speed_limit", limit if isinstance(limit, tuple) else (limit,))
         if self.law == "custom" and not isinstance(self.custom, StiffnessLaw):
             raise ConfigError("joint.custom: law = 'custom' needs a StiffnessLaw object "
                               f"(e.g. CustomStiffness(fn=...)), got {self.custom!r}")
+
+    def rotor_speed_limits(self, rated: tuple[float, ...] | None, n: int) -> np.ndarray:
+        """The rotor's speed limit per joint [rad/s] (inf: none), given the robot's rated joint speeds."""
+        if self.rotor_speed_limit == "none":
+            return np.full(n, np.inf)
+        if self.rotor_speed_limit == "rated":
+            if rated is None:
+                raise ConfigError("joint.rotor_speed_limit: 'rated', but the robot has no rated joint speeds "
+                                  "(a <numeric name=\"max_joint_speed\"> in its MJCF); give one number per joint "
+                                  "[rad/s] or 'none'")
+            return np.asarray(rated, float).copy()
+        if len(self.rotor_speed_limit) != n:
+            raise ConfigError(f"joint.rotor_speed_limit: expected {n} numbers (one per joint) [rad/s], 'rated' or "
+                              f"'none', got {list(self.rotor_speed_limit)}")
+        return np.asarray(self.rotor_speed_limit, float)
 
     def make_law(self) -> StiffnessLaw:
         if self.law == "paper":

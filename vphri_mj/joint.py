@@ -84,19 +84,33 @@ class VirtualJoint:
     D_s (default 0, the paper's undamped spring) adds a viscous term to the spring, F = K(d) d +
     D_s d_dot with d = theta - q: the transmission of a series elastic actuator with damping. As the
     joint is virtual, the term is link-velocity feedback in the joint torque (relative to the rotor).
+
+    rotor_speed_limit [rad/s] (default: none, the paper's rotor): the drive's speed limit on the
+    rotor, the virtual motor. A real drive cannot turn its motor faster than its rated speed (the
+    back EMF meets the supply voltage, and the drive's speed limiter cuts the current before that):
+    here a rotor whose step would pass the limit gets, instead of tau_m, the drive torque that stops
+    it at the limit, itself within the motor's torque limit (spring.transmit). The link is not
+    limited: the spring's torque follows from the deflection, and a link pushed by gravity, by the
+    other joints or by a contact can still outrun its rotor (the validity check sees its speed).
     """
 
-    def __init__(self, law: StiffnessLaw, rotor_inertia: Sequence[float], damping: Sequence[float] | None = None):
+    def __init__(self, law: StiffnessLaw, rotor_inertia: Sequence[float], damping: Sequence[float] | None = None,
+                 rotor_speed_limit: Sequence[float] | None = None):
         b = np.asarray(rotor_inertia, dtype=float)
         if b.ndim != 1 or np.any(b <= 0) or not np.all(np.isfinite(b)):
             raise ConfigError(f"rotor_inertia: must be one positive finite value per joint [kg m^2], got {b.tolist()}")
         c = np.zeros(b.size) if damping is None else np.asarray(damping, dtype=float)
         if c.shape != b.shape or np.any(c < 0) or not np.all(np.isfinite(c)):
             raise ConfigError(f"joint.damping: must be one finite value >= 0 per joint [Nm s/rad], got {c.tolist()}")
+        w = np.full(b.size, np.inf) if rotor_speed_limit is None else np.asarray(rotor_speed_limit, dtype=float)
+        if w.shape != b.shape or np.any(np.isnan(w)) or np.any(w <= 0):
+            raise ConfigError(f"joint.rotor_speed_limit: must be one value > 0 per joint [rad/s] (inf: none), "
+                              f"got {w.tolist()}")
         self.law = law
         self.n = b.size
         self.rotor_inertia = b
         self.damping = c
+        self.rotor_speed_limit = w
 
     @property
     def flexible(self) -> bool:

@@ -41,6 +41,7 @@ from .mjc import address
 from .plant import Plant
 from .recording import Recording
 from .result import Result
+from .robots import robot
 from .wall import WallSetup, no_wall
 
 log = logging.getLogger(__name__)
@@ -220,7 +221,10 @@ class Scenario:
         self.armature = case_armature(cfg.robot.armature, cfg.armature_behind_spring, cfg.robot.link_armature)
         model.dof_armature[self.plant.dof_idx] = self.armature
         self.wall = WallSetup(model, self.plant.data, cfg)
-        self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia(), cfg.joint.damping)
+        rated = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site).speed_limit \
+            if cfg.joint.rotor_speed_limit == "rated" else None
+        self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia(), cfg.joint.damping,
+                                  cfg.joint.rotor_speed_limits(rated, self.plant.n))
         self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature,
                                        source=model_path(cfg.model))
         q0 = np.asarray(cfg.trajectory.q0, float)

@@ -10,6 +10,17 @@ Per step, at the sensed link state:
 and the joint torque written to the actuators is F (case B) or the command tau_m (case A, rigid),
 saturated at the motor's limit. What is set up once (the law's parameters, the static deflection
 table) comes from joint.VirtualJoint.
+
+The drive's limits. Torque: the command tau_m is clipped at the motor's limit (controller.saturate)
+and so is the joint torque F (here): the actuators' force range, the robots' rated torques
+(models/*/README.md). Speed (joint.rotor_speed_limit, off by default): a rotor whose step would
+leave [-w_max, w_max] is driven by the torque that puts it on the limit instead of tau_m,
+
+    tau_drive = F + B (+-w_max - theta'_k) / dt,   clipped at the motor's torque limit,
+
+so it stops at the limit when the motor can hold it there, as a real drive's speed limiter does
+(it cuts the motor current); a rotor back-driven past the limit by the spring is slowed at most by
+the motor's full torque. The spring's torque then follows from the deflection as always.
 """
 
 from __future__ import annotations
@@ -40,6 +51,8 @@ class Params(NamedTuple):
     inv_b: np.ndarray  # 1 / rotor inertia [1/(kg m^2)]
     torque_limit: np.ndarray  # the motor's limit [Nm]
     dt: float  # [s]
+    speed_limited: int  # 1: some rotor speed limit is finite
+    speed_limit: np.ndarray  # the drive's rotor speed limit [rad/s] (inf: none)
 
 
 class State(NamedTuple):
@@ -59,7 +72,9 @@ def build(joint: VirtualJoint, torque_limit: np.ndarray, dt: float, q0: np.ndarr
     params = Params(flexible=int(flexible), law=int(law.kind), kmin=law.kmin, kmax=law.kmax, d_low=law.d_low,
                     d_high=law.d_high, k_const=law.k_const, table_d=law.table_d, table_k=law.table_k,
                     trigger=int(trigger), damped=int(flexible and bool(np.any(damping > 0))), damping=damping,
-                    inv_b=1.0 / joint.rotor_inertia, torque_limit=np.asarray(torque_limit, float).copy(), dt=float(dt))
+                    inv_b=1.0 / joint.rotor_inertia, torque_limit=np.asarray(torque_limit, float).copy(), dt=float(dt),
+                    speed_limited=int(flexible and bool(np.any(np.isfinite(joint.rotor_speed_limit)))),
+                    speed_limit=joint.rotor_speed_limit.copy())
     state = State(theta=np.asarray(q0, float) + d, theta_dot=np.zeros(n), defl_eff=np.zeros(n))
     return params, state
 
@@ -99,7 +114,10 @@ def transmit(p, s, tau_m, cmd_sat, spring, jt, sat):
     for i in range(n):
         sat[i] = cmd_sat[i]
     if p.flexible:
-        K.rotor_step(s.theta, s.theta_dot, tau_m, spring, p.inv_b, p.dt)
+        if p.speed_limited:
+            limited_rotor_step(p, s, tau_m, spring)
+        else:
+            K.rotor_step(s.theta, s.theta_dot, tau_m, spring, p.inv_b, p.dt)
         for i in range(n):
             jt[i] = spring[i]
     else:
@@ -108,4 +126,22 @@ def transmit(p, s, tau_m, cmd_sat, spring, jt, sat):
     K.saturate(jt, p.torque_limit, sat)
 
 
-__all__ = ["Law", "Params", "State", "build", "deflect", "sample", "transmit"]
+@jit(inline=True)
+def limited_rotor_step(p, s, tau_m, spring):
+    """Eq. 9's semi-implicit Euler step (kernels.rotor_step) with the drive's speed limit: a rotor
+    whose new speed would leave [-w_max, w_max] is driven by the torque that puts it on the limit,
+    clipped at the motor's torque limit, instead of tau_m."""
+    for i in range(s.theta.shape[0]):
+        w0 = s.theta_dot[i]
+        w = w0 + p.dt * (tau_m[i] - spring[i]) * p.inv_b[i]
+        lim = p.speed_limit[i]
+        if w > lim or w < -lim:
+            target = lim if w > 0.0 else -lim
+            drive = spring[i] + (target - w0) / (p.dt * p.inv_b[i])
+            drive = min(max(drive, -p.torque_limit[i]), p.torque_limit[i])
+            w = w0 + p.dt * (drive - spring[i]) * p.inv_b[i]
+        s.theta_dot[i] = w
+        s.theta[i] += p.dt * w
+
+
+__all__ = ["Law", "Params", "State", "build", "deflect", "limited_rotor_step", "sample", "transmit"]
