@@ -44,10 +44,10 @@ import mujoco
 import numpy as np
 
 from vphri_mj import config as C
+from vphri_mj.assets import load_model
 from vphri_mj.joint import case_armature
 from vphri_mj.outputs import atomic_write_text
 from vphri_mj.robots import UR3_DEFAULTS, paper_kmax, peak_load, robot
-from vphri_mj.simulation import load_model
 from vphri_mj.task import Kinematics, flange_path
 from vphri_mj.trajectory import path, reference, segments
 from vphri_mj.wall import arm_collision_geoms, place_wall
