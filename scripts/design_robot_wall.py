@@ -65,11 +65,22 @@ CONTACT_FRACTION = 0.54  # first touch at 0.54 T_f: paper-B's 1.08 s of 2 s (pap
 R_IN, R_OUT, HEIGHT, THICKNESS = 0.5, 1.3, 1.2, 0.2  # in units of the reach: the UR3's 0.25, 0.65, 0.6, 0.1 m
 TURN = 1.0  # [rad], the paper presets' base-joint turn
 T_FINAL = 2.0  # [s]
+#: T_f lengthened where the paper's 2 s gives no valid case B run (docs/paper-notes.md, "Valid runs only:
+#: drive limits and the presets"): at 2 s the hit rattles the UR5e's and UR10e's wrist 2, whose link
+#: keeps almost no inertia in case B, up to 1.53x and 1.48x its rated 180 deg/s (the UR3's wrists are
+#: rated 360 deg/s); the rattle scales with the approach speed, and 3 s still gives 1.13x on the UR5e,
+#: 4 s 0.87x and 0.62x. The same T_f for the robot's A, B and B-physical, so the three compare one motion.
+T_FINALS = {"ur5e": 4.0, "ur10e": 4.0}
 #: Start poses other than the model's home keyframe, and why (module docstring).
 POSES = {"panda": (0.0, 0.0, 0.0, -2.0, 0.0, 2.0, 0.785)}
 ROBOTS = ("ur3e", "ur5e", "ur10e", "panda")
 #: paper-B's wall contact and detection (its TOML says where they come from).
 BODY_REGION, DAMPING = "abdomen", 80.0
+
+
+def t_final(name: str) -> float:
+    """The motion's duration T_f [s] on robot `name` (T_FINALS, else the paper's)."""
+    return T_FINALS.get(name, T_FINAL)
 
 
 def scenario(name: str, case: str = "B", wall: C.WallConfig | None = None) -> C.ScenarioConfig:
@@ -81,8 +92,8 @@ def scenario(name: str, case: str = "B", wall: C.WallConfig | None = None) -> C.
         paper = load_scenario("paper-B").trajectory
         q0, qf = paper.q0, paper.qf
     return C.ScenarioConfig(
-        name=f"{name}-{case}", case=case, duration=T_FINAL, timestep=0.001,
-        trajectory=C.TrajectoryConfig(q0=tuple(q0), qf=qf, t_final=T_FINAL, order=6),
+        name=f"{name}-{case}", case=case, duration=t_final(name), timestep=0.001,
+        trajectory=C.TrajectoryConfig(q0=tuple(q0), qf=qf, t_final=t_final(name), order=6),
         robot=C.RobotConfig(model=name), joint=C.JointConfig(law="paper"),
         wall=wall or C.WallConfig(enabled=False),
         detection=C.DetectionConfig(threshold=0.2, mapping="abs", reaction="freeze", release_hold=0.2),
@@ -191,7 +202,8 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: float) -> str:
         f'name = "{name}-{case}"',
         f'description = "Paper scenario on the {name}, case {case}: {desc.format(R=name)}"',
         f'case = "{case}"',
-        "duration = 2.0     # [s], the paper's plots end at T_f = 2 s",
+        ("duration = 2.0     # [s], the paper's plots end at T_f = 2 s" if tr.t_final == T_FINAL else
+         f"duration = {tr.t_final}     # [s], T_f"),
         "timestep = 0.001   # [s], physics and control period",
         "",
         "[trajectory]",
@@ -200,7 +212,10 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: float) -> str:
         f"({math.hypot(p[0], p[1]) / r.reach_m:.2f} reach), {p[2]:.3f} m high.",
         f"q0 = {_vec(tr.q0)}",
         f"qf = {_vec(tr.qf)}",
-        "t_final = 2.0      # T_f [s] (paper §6)",
+        *(["t_final = 2.0      # T_f [s] (paper §6)"] if tr.t_final == T_FINAL else
+          ["# T_f [s]: the paper's 2 s lengthened (scripts/design_robot_wall.py, T_FINALS): at 2 s the hit spins",
+           "# wrist 2 past its rated speed in case B (docs/paper-notes.md, \"Valid runs only\").",
+           f"t_final = {tr.t_final}"]),
         "order = 6          # the paper's sixth-order polynomial",
         "",
         "[robot]",

@@ -107,7 +107,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rotor-speed-limit", choices=("rated", "none"),
                     help="override joint.rotor_speed_limit (default: as each preset sets it)")
     ap.add_argument("--compare", action="store_true",
-                    help="case B presets only: each without and with rotor limits, as a table")
+                    help="case B and B-physical presets only: each without and with rotor limits, as a table")
     ap.add_argument("--markdown", action="store_true", help="with --compare: a Markdown table")
     args = ap.parse_args(argv)
     names = args.names or sorted(vphri_mj.preset_names())
@@ -115,7 +115,7 @@ def main(argv=None) -> int:
         rows = []
         for name in names:
             cfg = vphri_mj.preset(name)
-            if cfg.case != "B":
+            if not cfg.flexible:
                 continue
             rows.append((name, measure(with_rotor_limit(cfg, "none")), measure(with_rotor_limit(cfg, "rated"))))
             print(f"  measured {name}", file=sys.stderr, flush=True)
