@@ -15,12 +15,23 @@ transfer height, the motion of a pick-and-place cell. Home: the paper presets' s
 wrist 1 at -(q2 + q3) - pi/2 (the tool straight down) on the UR arms, scripts/design_robot_wall.py's
 POSES on the Panda (already tool down).
 
-The hand: the [wall] box as the ISO/TS 15066 hand region (Ks = 75 N/mm, clamped as today: a hand
-held against a fixture), the size of an adult hand (HAND: half extents 0.045 m across the palm,
-0.015 m thick, 0.095 m long, fingers up), centred on the flange's path at the middle of the
-transfer (the flange position at half the transfer segment's duration, along the desired motion),
-its thin axis along the flange's motion there, so that the arm meets the palm head-on. The first
-touch along the desired motion is printed and written into the preset's comments.
+The hand: the [wall] box as the ISO/TS 15066 hand region (Ks = 75 N/mm, clamped: a hand lying on
+the bench), the size of an adult hand (HAND: half extents 0.045 m across the palm, 0.015 m thick,
+0.095 m long), lying flat on the place spot: centred under the place waypoint, its thin axis
+vertical, fingers along the world y axis, its top HAND_TOPS below the flange's height at the place
+waypoint. The arm comes down onto the back of the hand as it places the part, and keeps pressing
+until the freeze: the pick-and-place cell's pinch. Of HAND_TOPS, from the highest, the first at
+which the arm's collision geoms touch the hand during the descent to place (along the desired
+motion) and both cases are valid runs (vphri_mj/validity.py's rules, scripts/measure_validity.py;
+docs/paper-notes.md, "Valid runs only: drive limits and the presets"). The first touch along the
+desired motion is printed and written into the preset's comments.
+
+Why not the transfer (the presets before issue 20): a hand standing across the transfer, hit
+head-on at its full speed, gives no valid case B run on any of the five robots at any placement of
+the grid tried (radially -0.4..0.2 reach, 0..0.5 reach up), at speed scalings 0.1-0.5, with or
+without the rotor's speed limit (joint.rotor_speed_limit) or tissue damping: the hit spins a wrist
+link, which in case B keeps almost no inertia (its motor's is behind the virtual spring), to 1.2-31x
+its rated speed. On the place spot the arm arrives slowly (the end of a sixth-order descent).
 
 Timing: speed_scale SPEED_SCALE of the robot's joint speed and acceleration limits (robots.py), a
 DWELL at each waypoint (a gripper closing or opening), the paper's sixth-order polynomial per
@@ -37,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import textwrap
 from pathlib import Path
 
@@ -52,6 +64,9 @@ from vphri_mj.task import Kinematics, flange_path
 from vphri_mj.trajectory import path, reference, segments
 from vphri_mj.wall import arm_collision_geoms, place_wall
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling script measure_validity.py
+import measure_validity
+
 PRESETS = Path(__file__).resolve().parent.parent / "vphri_mj" / "presets"
 ROBOTS = ("ur3", "ur3e", "ur5e", "ur10e", "panda")
 UR_HOME = (1.2, -1.2, 1.4, -0.2 - math.pi / 2, -1.5708, 0.0)  # paper-B's q0, wrist 1 turned for the tool down
@@ -61,9 +76,12 @@ DESCENT = 0.2  # [reach]: the UR3's 0.1 m from the transfer height down to pick 
 HAND = (0.045, 0.015, 0.095)  # half extents [m]: across the palm, its thickness, its length
 SPEED_SCALE = 0.5  # of the joint speed and acceleration limits
 DWELL = 0.25  # [s] at each waypoint
-TRANSFER = 3  # the segment above pick -> above place (0: home -> above pick)
-RADIAL_OFFSETS = (-0.3, -0.2, -0.1, 0.0, 0.1)  # [reach]: the hand's radial placements tried
-HEIGHT_OFFSETS = (0.0, 0.1, 0.2)  # [reach]: and its heights above the transfer height
+PLACE = 4  # the segment above place -> place (0: home -> above pick)
+#: The hand's top below the flange's height at the place waypoint [m], tried from the highest: the
+#: arm's wrist geoms reach 1-3 cm below the flange, so the lowest ones press into the hand only at the
+#: end of the descent (at 5 mm steps, the resolution the UR5e's and UR10e's case B needed: 1.00x
+#: rated at 2 cm, 0.69x and 0.81x at 3 cm).
+HAND_TOPS = (0.0, -0.005, -0.01, -0.015, -0.02, -0.025, -0.03)
 
 
 def home(name: str) -> tuple[float, ...]:
@@ -99,21 +117,12 @@ def scenario(name: str, case: str = "A", wall: C.WallConfig | None = None, **joi
         sensors=C.SensorConfig(resolution=2.3968e-05))
 
 
-def hand(cfg: C.ScenarioConfig) -> C.WallConfig:
-    """The hand box centred on the flange's path at the middle of the transfer, thin along the motion."""
-    seg = segments(cfg)
-    t_mid = seg.starts[TRANSFER] + 0.5 * seg.durations[TRANSFER]
-    times, pos = flange_path_at(cfg, np.array([t_mid - 1e-3, t_mid, t_mid + 1e-3]))
-    v = pos[2] - pos[0]
-    yaw = math.atan2(v[1], v[0]) - math.pi / 2  # the box's y (its thickness) along the motion
-    return C.WallConfig(pos=tuple(round(float(x), 4) for x in pos[1]), euler=(0.0, 0.0, round(yaw, 4)), size=HAND,
-                        contact_model="eq13", body_region="hand", damping=0.0)
-
-
-def flange_path_at(cfg: C.ScenarioConfig, times) -> tuple[np.ndarray, np.ndarray]:
-    r = robot(cfg.robot.model)
-    kin = Kinematics(r)
-    return times, np.array([kin.flange(q)[0] for q in reference(cfg, times)])
+def hand(name: str, top: float) -> C.WallConfig:
+    """The hand box lying flat on the place spot, its top `top` [m] from the flange's height there."""
+    place = waypoints(name)[PLACE]
+    return C.WallConfig(pos=(place[0], place[1], round(place[2] + top - HAND[1], 4)),
+                        euler=(round(math.pi / 2, 4), 0.0, 0.0), size=HAND, contact_model="eq13",
+                        body_region="hand", damping=0.0)
 
 
 def first_touch(cfg: C.ScenarioConfig, dt: float = 1e-3) -> tuple[float, float, str]:
@@ -139,52 +148,33 @@ def first_touch(cfg: C.ScenarioConfig, dt: float = 1e-3) -> tuple[float, float, 
     return math.inf, 0.0, ""
 
 
+def valid(cfg: C.ScenarioConfig) -> tuple[bool, dict]:
+    """Whether a run of cfg is valid (summary.json's `valid` where vphri_mj/validity.py gives it, else
+    scripts/measure_validity.py's reading of the same rules), and the measured numbers."""
+    m = measure_validity.measure(cfg)
+    if "diverged" in m:
+        return False, m
+    return (m["lead_valid"] if m["lead_valid"] is not None else not m["reasons"]), m
+
+
 def place_hand(name: str, k: tuple[float, ...]) -> tuple[C.WallConfig, tuple[float, float, str, float]]:
-    """The hand on the transfer (``hand``) moved radially by RADIAL_OFFSETS and up by HEIGHT_OFFSETS
-    [reach]: of the placements the arm first touches during the transfer, the one case A hits fastest
-    along the contact normal (the summary's impact_normal_speed_m_s: head-on rather than a graze of the
-    box's side) at which both cases run cleanly to the end, detect and freeze. Two things rule
-    placements out, both found by simulating them (docs/paper-notes.md, "Tasks"): in case B the last
-    wrist link keeps almost no inertia about its axis (its motor's is behind the virtual spring), and a
-    contact that torques it once its spring has yielded spins it up until the run stops as exploded;
-    and on the UR arms the head-on hits of the leading wrist 1 are not detected in case B (the spring
-    yields, the arm slides past the thin hand and the task runs on), so the UR presets keep a glancing
-    hit that both cases detect."""
-    import dataclasses
-
-    import vphri_mj
-    from vphri_mj.errors import SimulationError
-
-    r = robot(name)
-    base = hand(scenario(name))
-    yaw = base.euler[2]
-    radial = np.array([math.cos(yaw), math.sin(yaw), 0.0])  # the box's x axis, across the palm
+    """The hand on the place spot (``hand``) at the highest of HAND_TOPS that the arm touches during
+    the descent to place (along the desired motion) and at which both cases are valid runs. Returns
+    the wall and (first touch [s], the gap's closing speed there [m/s], the body, the top [m])."""
     seg = segments(scenario(name))
-    window = (seg.starts[TRANSFER], seg.starts[TRANSFER] + seg.durations[TRANSFER])
-    candidates = []
-    for up in HEIGHT_OFFSETS:
-        for off in RADIAL_OFFSETS:
-            shift = off * r.reach_m * radial + np.array([0.0, 0.0, up * r.reach_m])
-            wall = dataclasses.replace(base, pos=tuple(round(float(v), 4) for v in np.array(base.pos) + shift))
-            touch = first_touch(scenario(name, wall=wall))
-            if window[0] <= touch[0] <= window[1]:  # met on the transfer, not on the way to pick
-                candidates.append((wall, touch))
-    ranked = []
-    for wall, touch in candidates:  # case A's own measure of a head-on hit: the normal speed at first contact
-        try:
-            a = vphri_mj.simulate(scenario(name, "A", wall, kmax=k)).summary()
-        except SimulationError:
+    window = (seg.starts[PLACE], seg.starts[PLACE] + seg.durations[PLACE])
+    for top in HAND_TOPS:
+        wall = hand(name, top)
+        touch = first_touch(scenario(name, wall=wall))
+        if not window[0] <= touch[0] <= window[1]:
+            print(f"  {name}: hand top {top} m: no touch during the descent to place")
             continue
-        if a["detection_time_s"] is not None and a["frozen_at_s"] is not None:
-            ranked.append((a["impact_normal_speed_m_s"], wall, touch))
-    for speed, wall, touch in sorted(ranked, key=lambda c: -c[0]):
-        try:
-            b = vphri_mj.simulate(scenario(name, "B", wall, kmax=k)).summary()
-        except SimulationError:
-            continue
-        if b["detection_time_s"] is not None and b["frozen_at_s"] is not None:
-            return wall, (*touch, speed)
-    raise SystemExit(f"{name}: no hand placement of the grid runs cleanly, detects and freezes in both cases")
+        results = [valid(scenario(name, case, wall, kmax=k)) for case in ("A", "B")]
+        for case, (_, m) in zip("AB", results, strict=True):
+            print(f"  {name}: hand top {top} m, case {case}: {measure_validity.line(m)}")
+        if all(ok for ok, _ in results):
+            return wall, (*touch, top)
+    raise SystemExit(f"{name}: no hand top of HAND_TOPS is touched on the descent and valid in both cases")
 
 
 def kmax(cfg: C.ScenarioConfig) -> tuple[float, ...]:
@@ -214,7 +204,7 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: tuple[float, fl
             "case B: feedforward + PD on the virtual rotor, the Eq. 11 virtual joint") + ", the Eq. 16-19 time freeze."
     lines = [
         *(f"# {line}" for line in textwrap.wrap(f"A pick-and-place cycle on the {r.description}, {head}", 100)),
-        "# A hand (ISO/TS 15066 hand region, clamped) stands across the transfer from pick to place.",
+        "# A hand (ISO/TS 15066 hand region, clamped) lies on the place spot: the arm comes down onto it.",
         "# Written by scripts/design_pick_place.py --write (do not edit by hand: change the script and rerun);",
         "# docs/paper-notes.md, \"Tasks\".",
         f'name = "{name}-pick-place-{case}"',
@@ -258,10 +248,11 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: tuple[float, fl
         "[wall]",
         *(f"# {line}" for line in textwrap.wrap(
             f"Placed by scripts/design_pick_place.py: a hand {2 * HAND[0]:.3f} x {2 * HAND[1]:.3f} x {2 * HAND[2]:.3f} "
-            f"m on the flange's path at the middle of the transfer, its palm facing the motion, moved radially and "
-            f"up to where case A hits it fastest along the contact normal with both cases running cleanly (the "
-            f"script's place_hand): the {touch[2]} first touches it at t = {touch[0]:.3f} s along the desired "
-            f"motion; case A's normal speed at the first contact {touch[3]:.3f} m/s.", 100)),
+            f"m lying flat on the place spot, its top {abs(touch[3]) * 1000:.0f} mm below the flange's height at the place "
+            f"waypoint: the highest of the script's HAND_TOPS at which both cases are valid runs (a hand across the "
+            f"transfer gives no valid case B: docs/paper-notes.md, \"Valid runs only: drive limits and the "
+            f"presets\"). The {touch[2]} first touches it at t = {touch[0]:.3f} s along the desired motion, the gap "
+            f"closing at {touch[1]:.3f} m/s.", 100)),
         f"pos = {_vec(wall.pos)}",
         f"euler = {_vec(wall.euler)}",
         f"size = {_vec(wall.size)}",
@@ -293,8 +284,8 @@ def main() -> None:
         wall, touch = place_hand(name, k)
         seg = segments(free)
         print(f"{name}: home {free.task.home}\n  durations {np.round(seg.durations, 4).tolist()} s, end "
-              f"{free.task.end:.3f} s; hand at {wall.pos}, yaw {wall.euler[2]}; first touch at {touch[0]:.3f} s, "
-              f"gap closing at {touch[1]:.3f} m/s, {touch[2]}; case A's normal speed {touch[3]:.3f} m/s; kmax {k}")
+              f"{free.task.end:.3f} s; hand at {wall.pos} (top {touch[3]} m); first touch at {touch[0]:.3f} s, "
+              f"gap closing at {touch[1]:.3f} m/s, {touch[2]}; kmax {k}")
         if args.write:
             for case in ("A", "B"):
                 out = PRESETS / f"{name}-pick-place-{case}.toml"
