@@ -115,7 +115,8 @@ METRICS = ("peak_contact_force_N", "final_contact_force_N", "impact_peak_force_N
            "impact_normal_speed_m_s", "impact_effective_mass_kg", "impact_closed_form_peak_N",
            "wall_stiffness_N_per_m", "body_region", "iso_transient_limit_N", "iso_quasi_static_limit_N",
            "peak_within_transient_limit", "final_within_quasi_static_limit", "peak_over_transient_limit",
-           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part")
+           "free_motion_margin", "saturated_fraction", "worst_body_part", "impact_body_part",
+           "valid", "invalid_reason", "within_limits", "verdict")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -571,10 +572,14 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
     try:
         summary = simulate(cfg).summary()
         row.update({k: summary.get(k) for k in METRICS})
+        row["invalid_reason"] = "; ".join(summary["invalid_reasons"])
         row["status"], row["error"] = "ok", ""
     except Exception as exc:  # a failed run is a result, not the end of the sweep
         row.update({k: None for k in METRICS})
         row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
+        # never a measurement: a run that diverged is invalid (validity.py), one the checks refused was not run
+        row["valid"] = False
+        row["invalid_reason"] = f"{'diverged' if isinstance(exc, SimulationError) else 'not run'}: {exc}"
     return row
 
 
@@ -951,7 +956,7 @@ def run_sweep(sweep: SweepConfig, out: str | os.PathLike, workers: int | None = 
 
 
 def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, command, intr) -> dict:
-    from .provenance import now, run_info
+    from .provenance import model_record, now, run_info
 
     plan = validate(sweep)
     param_keys = list(dict.fromkeys(k for _, p, _ in plan for k in p))
@@ -983,7 +988,8 @@ def _session(sweep, out: Path, workers, scheduler, max_runs, progress, log, comm
     session = run_info(started_at=now(), wall_time_s=0.0, forced=False, command=command, sweep=sweep.name,
                        workers=None if scheduler else (workers or _default_workers()), scheduler=scheduler,
                        max_runs=max_runs, runs_planned=len(plan), runs_done_before=len(existing),
-                       runs_done=0, runs_failed=0, status="running")
+                       runs_done=0, runs_failed=0, status="running",
+                       robot_models={m: model_record(m) for m in sorted({cfg.model for _, _, cfg in plan})})
     previous = _sessions(out) if resume else []  # run.json keeps a record of every session
     counts = {"done": 0, "failed": 0}
     interrupted, finished, rows, report_paths, failure = False, False, [], {}, None
