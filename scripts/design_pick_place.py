@@ -248,9 +248,9 @@ def preset_toml(name: str, case: str, wall: C.WallConfig, touch: tuple[float, fl
         "[wall]",
         *(f"# {line}" for line in textwrap.wrap(
             f"Placed by scripts/design_pick_place.py: a hand {2 * HAND[0]:.3f} x {2 * HAND[1]:.3f} x {2 * HAND[2]:.3f} "
-            f"m lying flat on the place spot, its top {abs(touch[3]) * 1000:.0f} mm below the flange's height at the place "
-            f"waypoint: the highest of the script's HAND_TOPS at which both cases are valid runs (a hand across the "
-            f"transfer gives no valid case B: docs/paper-notes.md, \"Valid runs only: drive limits and the "
+            f"m lying flat on the place spot, its top {abs(touch[3]) * 1000:.0f} mm below the flange's height at the "
+            f"place waypoint: the highest of the script's HAND_TOPS at which both cases are valid runs (a hand "
+            f"across the transfer gives no valid case B: docs/paper-notes.md, \"Valid runs only: drive limits and the "
             f"presets\"). The {touch[2]} first touches it at t = {touch[0]:.3f} s along the desired motion, the gap "
             f"closing at {touch[1]:.3f} m/s.", 100)),
         f"pos = {_vec(wall.pos)}",

@@ -7,8 +7,8 @@ that fails here is a demonstration of an arm or a body that cannot exist: change
 speed or drive limits (docs/paper-notes.md, "Valid runs only: drive limits and the presets";
 scripts/measure_validity.py prints every preset's numbers), never the rule.
 
-Slow: the 38 presets take about a minute and a half together (the pick-and-place ones several
-seconds each), run one after another.
+Slow: the 38 presets take about 35 s together (the pick-and-place ones several seconds each), run
+one after another.
 """
 
 from __future__ import annotations
