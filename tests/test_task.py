@@ -239,7 +239,8 @@ def test_closed_form_peaks_of_the_time_scalings():
 
 def test_scenario_toml_of_a_task_run_reproduces_it(tmp_path):
     first, again = tmp_path / "first", tmp_path / "again"
-    assert cli.main(["run", "ur3-pick-place-B", "--out", str(first), "--set", "duration=5.5"]) == 0
+    # duration 7.5 s: past the first contact, on the descent to place at 7.09 s.
+    assert cli.main(["run", "ur3-pick-place-B", "--out", str(first), "--set", "duration=7.5"]) == 0
     assert cli.main(["run", str(first / "scenario.toml"), "--out", str(again)]) == 0
     a = json.loads((first / "summary.json").read_text())
     b = json.loads((again / "summary.json").read_text())
@@ -249,10 +250,20 @@ def test_scenario_toml_of_a_task_run_reproduces_it(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", PICK_PLACE)
 def test_every_pick_place_preset_runs_detects_and_freezes(name):
+    """Every pick-and-place preset meets the hand and is a valid run; case A detects the pinch and
+    freezes within the task. Case B need not: on the place spot its springs yield under the press
+    (the final force 0 N) and the estimate stays below the threshold on most robots
+    (docs/paper-notes.md, "Valid runs only: drive limits and the presets"); where it detects, it
+    freezes within the task."""
     cfg = vphri_mj.preset(name)
     s = vphri_mj.simulate(cfg).summary()
-    assert s["first_contact_time_s"] is not None and s["detection_time_s"] is not None
-    assert s["frozen_at_s"] is not None and s["frozen_at_s"] < cfg.task.end  # frozen within the task
+    assert s["first_contact_time_s"] is not None and s["valid"], s["invalid_reasons"]
+    if cfg.case == "A":
+        assert s["detection_time_s"] is not None
+    if s["detection_time_s"] is not None:
+        assert s["frozen_at_s"] is not None and s["frozen_at_s"] < cfg.task.end  # frozen within the task
+    else:
+        assert s["final_contact_force_N"] == 0.0  # not detected: the arm has left the hand by the end
 
 
 def test_a_users_mjcf_with_other_joints_and_its_own_limits(tmp_path):
