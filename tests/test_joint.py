@@ -190,3 +190,33 @@ def test_rotor_speed_limit_in_a_scenario_and_its_toml():
     w = np.abs(vphri_mj.simulate(limited)["theta_dot"]).max(axis=0)
     assert w_free[0] > 0.6
     assert w[0] == pytest.approx(0.3, rel=1e-9) and np.all(w <= 0.3 * (1 + 1e-12))
+
+
+_LIMITED = """
+import dataclasses, sys, numpy as np, vphri_mj
+cfg = vphri_mj.preset("paper-B")
+cfg = dataclasses.replace(cfg, duration=0.4, joint=dataclasses.replace(cfg.joint, rotor_speed_limit=(0.1,) * 6))
+np.save(sys.argv[1], vphri_mj.simulate(cfg).recording.array)
+"""
+
+
+@pytest.mark.slow
+def test_limited_rotor_compiled_and_interpreted_agree(tmp_path):
+    """The limited rotor step, compiled and as plain Python (NUMBA_DISABLE_JIT=1), agree to 1e-9 as
+    the rest of the loop does (tests/test_compiled.py): paper-B's rotors held at 0.1 rad/s, which
+    its base rotor reaches after about 0.2 s of the 6th-order start."""
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "interpreted.npy"
+    subprocess.run([sys.executable, "-c", _LIMITED, str(path)], env=dict(os.environ, NUMBA_DISABLE_JIT="1"),
+                   check=True, timeout=600)
+    interpreted = np.load(path)
+    compiled_path = tmp_path / "compiled.npy"
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_DISABLE_JIT"}
+    subprocess.run([sys.executable, "-c", _LIMITED, str(compiled_path)], env=env, check=True, timeout=600)
+    compiled = np.load(compiled_path)
+    theta_dot = compiled[:, 1 + 3 * 6:1 + 4 * 6]  # t, q, qd, theta, theta_dot (recorder.columns)
+    assert np.abs(theta_dot[:, 0]).max() == pytest.approx(0.1, rel=1e-12)  # the limit was reached
+    np.testing.assert_allclose(compiled, interpreted, rtol=1e-9, atol=1e-9)
