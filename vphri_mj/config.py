@@ -228,7 +228,7 @@ class JointConfig:
     # unlimited rotor), "rated" (the robot's rated joint speeds, vphri_mj.robots: Robot.speed_limit, from
     # the datasheets) or one number per joint. A rotor driven past it is held at it, the drive's torque
     # reduced (never beyond the motor's torque limit) to what keeps it there (vphri_mj/spring.py).
-    rotor_speed_limit: str | tuple[float, ...] = "none"
+    rotor_speed_limit: str | tuple[float, ...] = "none"  # drive's rotor speed limit: "none", "rated" or [rad/s]
     custom: StiffnessLaw | None = None  # a user law object (law = "custom"); not stored in TOML
 
     def __post_init__(self):
