@@ -166,3 +166,29 @@ def test_a_run_of_a_copy_with_a_payload_says_its_own_m_and_payload(tmp_path):
     assert s["iso_robot_reduced_mass_kg"] == pytest.approx(10.60, abs=1e-6)
     assert s["tcp_speed_at_contact_mm_s"] is None  # no contact
     assert s["peak_tcp_speed_mm_s"] > 0
+
+
+def test_the_compiled_flange_speed_is_mj_jacSite_row_by_row(preset_run):
+    """pfl.flange_speeds (a compiled loop of mj_kinematics, mj_comPos and mj_jac at the site) against
+    MuJoCo's own mj_jacSite called from Python at every recorded step of paper-A: equal to round-off."""
+    import mujoco
+
+    from vphri_mj import pfl
+    from vphri_mj.task import kinematics
+
+    r = preset_run("paper-A")
+    q, qd = np.asarray(r["q"]), np.asarray(r["qd"])
+    fast = pfl.flange_speeds(r.config, q, qd)
+    kin = kinematics(pfl._robot(r.config))
+    m = kin.model
+    d = mujoco.MjData(m)
+    jac = np.zeros((3, m.nv))
+    ref = np.empty(len(q))
+    for k in range(len(q)):
+        d.qpos[kin.qpos_idx] = q[k]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, jac, None, kin.site)
+        ref[k] = np.linalg.norm(jac[:, kin.dof_idx] @ qd[k])
+    assert ref.max() > 0.3  # the paper's motion: the flange at about 0.5 m/s at its fastest
+    np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-12)

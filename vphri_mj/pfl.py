@@ -24,6 +24,8 @@ import mujoco
 import numpy as np
 
 from . import iso
+from .jit import jit
+from .mjc import address, mj_comPos, mj_jac, mj_kinematics
 
 
 @dataclass(frozen=True)
@@ -67,7 +69,9 @@ def robot_mass(cfg) -> RobotMass:
 
 def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
     """|J_site(q) qd| of the flange site [m/s] for each row of joint angles q and speeds qd (rows, n),
-    in the robot's joint order; None for a robot without a flange site."""
+    in the robot's joint order; None for a robot without a flange site. The Jacobian is mj_jacSite's
+    (mj_jac at the site's position, after mj_kinematics and mj_comPos), evaluated by a compiled loop
+    over the rows (_flange_speeds): in Python the same loop cost half as much as the run it reads."""
     r = _robot(cfg)
     if r.flange_site is None:
         return None
@@ -75,16 +79,35 @@ def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
 
     kin = kinematics(r)
     model, data = kin.model, mujoco.MjData(kin.model)
-    jac = np.zeros((3, model.nv))
+    q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(kin.qpos_idx))
+    qd = np.ascontiguousarray(qd, dtype=float).reshape(q.shape)
     out = np.empty(q.shape[0])
-    data.qpos[:] = model.qpos0
-    for k in range(q.shape[0]):
-        data.qpos[kin.qpos_idx] = q[k]
-        mujoco.mj_kinematics(model, data)
-        mujoco.mj_comPos(model, data)  # mj_jacSite needs the com-based frames
-        mujoco.mj_jacSite(model, data, jac, None, kin.site)
-        out[k] = np.linalg.norm(jac[:, kin.dof_idx] @ qd[k])
+    _flange_speeds(address(model), address(data), data.qpos, np.asarray(kin.qpos_idx, np.int64),
+                   np.asarray(kin.dof_idx, np.int64), int(model.site_bodyid[kin.site]), data.site_xpos, int(kin.site),
+                   q, qd, np.zeros((3, model.nv)), np.zeros(3), out)
     return out
+
+
+@jit
+def _flange_speeds(mp, dp, qpos, qpos_idx, dof_idx, body, site_xpos, site, q, qd, jac, point, out):
+    """out[k] = |J(q_k) qd_k| of a site: MuJoCo's kinematics and the point Jacobian at the site (mj_jac on
+    its body, as mj_jacSite), row by row."""
+    n = qpos_idx.size
+    for k in range(q.shape[0]):
+        for j in range(n):
+            qpos[qpos_idx[j]] = q[k, j]
+        mj_kinematics(mp, dp)
+        mj_comPos(mp, dp)
+        for i in range(3):
+            point[i] = site_xpos[site, i]
+        mj_jac(mp, dp, jac.ctypes.data, 0, point.ctypes.data, body)
+        s = 0.0
+        for i in range(3):
+            v = 0.0
+            for j in range(n):
+                v += jac[i, dof_idx[j]] * qd[k, j]
+            s += v * v
+        out[k] = np.sqrt(s)
 
 
 def _mm(v) -> float | None:
