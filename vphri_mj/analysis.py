@@ -182,7 +182,9 @@ def body_parts(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray,
         entry["episodes"] = eps
         entry["governing_episode"] = episodes.governing(eps)
         entry["limit_ratio"] = max((e["ratio"] for e in eps), default=0.0)
-        entry["within_limits"] = all(e["within"] for e in eps)
+        # every contact within its limit, and the final force within the quasi-static one (a contact still
+        # on at the end of the run may be a quasi-static one that the run cut short: judged as one)
+        entry["within_limits"] = all(e["within"] for e in eps) and entry["final_within_quasi_static_limit"]
         out.append(entry)
     return out
 

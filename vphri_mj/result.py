@@ -53,7 +53,7 @@ def verdict(check: dict, bad: dict | None) -> dict:
         out.update(within_limits=True, governing_episode=None,
                    verdict="no body part in the scene" if bad is None else "within the limits: no contact")
         return out
-    within = bool(bad["within_limits"] and bad["final_contact_force_N"] <= bad["iso_quasi_static_limit_N"])
+    within = bool(bad["within_limits"])  # its episodes and its final force (analysis.body_parts)
     out.update(within_limits=within, governing_episode={"body_part": bad["name"], "index": i},
                verdict=("within the limits; closest: " if within else "OVER the limits: ")
                + episodes.describe(bad["name"], bad["episodes"], i))
