@@ -282,17 +282,36 @@ def test_transient_stability_uses_the_reduced_mass():
     vphri_mj.Scenario(hand_scenario("A", "clamped", stiffness=4e6)).check()  # clamped: sqrt(k / m_R) passes
 
 
-def test_a_pushed_hand_is_clamped_by_the_chest_behind_it():
-    """paper-A-hand-chest: the freeze misses the light hand, the arm pushes it 15 cm into the chest behind
-    it, where the parts' own contact stops it: the free contact becomes a clamping. Until the peak the
-    hand never passes the chest's face (its travel along the push stays within the 0.15 m gap plus the
-    soft contact's few millimetres), and the peak is far above the same run without the chest, where
-    the hand is pushed on freely."""
-    cfg = vphri_mj.preset("paper-A-hand-chest")
+@pytest.mark.parametrize("case", ["A", "B"])
+def test_a_pushed_hand_is_clamped_by_the_chest_behind_it(case):
+    """paper-A-hand-chest / paper-B-hand-chest: the paper's estimator misses the light hand's first
+    impact, the arm pushes the free hand across the 10 cm gap onto the chest, and the chest stops it:
+    the free contact becomes a clamping. From the moment the hand reaches the chest's face it stays
+    there (its travel along the push within the gap plus the soft part-part contact's few mm), and at
+    the end the arm still presses on it: by Newton's law on the hand along the push, m_H x'' = P -
+    F_chest - k_h x - c_h x' (P the arm's push, k_h, c_h its weak hold), the chest carries nearly all
+    of the push (the hold takes k_h x = 2.4 N of it). Without the chest the same push carries the hand
+    on, well past where the chest's face was."""
+    cfg = vphri_mj.preset(f"paper-{case}-hand-chest")
+    push = -NORMAL
+    hand = np.array(cfg.wall.pos)
+    chest_body = cfg.bodies[0]
+    gap = float((np.array(chest_body.pos) - hand) @ push) - cfg.wall.size[1] - chest_body.size[1]
     r = vphri_mj.simulate(cfg)
-    travel = (r["wall_position"] - r["wall_position"][0]) @ (-NORMAL)
-    k_peak = int(np.argmax(r["wall_force_norm"]))
-    assert travel[:k_peak].max() < 0.15 + 0.005
+    dt = cfg.timestep
+    x = r["wall_position"] - r["wall_position"][0]
+    travel = x @ push
+    k_reach = int(np.flatnonzero(travel >= gap - 0.002)[0])  # the hand's face meets the chest's
+    detection = r.summary()["detection_time_s"]
+    assert detection is None or detection > r.t[k_reach]  # the first impact went undetected
+    assert np.all(np.abs(travel[k_reach:] - gap) < 0.005)  # pinned at the chest's face to the end
+    v = np.gradient(x, dt, axis=0) @ push
+    a = np.gradient(np.gradient(x, dt, axis=0), dt, axis=0) @ push
+    k_h, c_h = bodies.hold_gains(cfg.wall)
+    p_arm = -(r["wall_force"] @ push)  # wall_force is the hand's force on the arm
+    chest = p_arm - cfg.wall.m_h * a - k_h * travel - c_h * v  # Newton on the hand: the chest's share
+    last = r.t > cfg.duration - 0.5
+    assert p_arm[last].mean() > 5.0 * (k_h * travel[last]).mean()  # far more than the hold can take
+    assert chest[last].mean() > 0.8 * p_arm[last].mean()
     alone = vphri_mj.simulate(dataclasses.replace(cfg, bodies=()))
-    assert r["wall_force_norm"].max() > 3.0 * alone["wall_force_norm"].max()
-    assert ((alone["wall_position"] - alone["wall_position"][0]) @ (-NORMAL)).max() > 0.15 + 0.02
+    assert ((alone["wall_position"] - alone["wall_position"][0]) @ push).max() > gap + 0.05
