@@ -61,9 +61,14 @@ def test_reactions(runs):
     s = stop.summary()
     after = stop.t > s["detection_time_s"] + stop.config.timestep
     assert np.all(stop["qd_d"][after] == 0) and np.all(stop["q_d"][after] == stop["q_d"][after][0])
+    # Both reflexes yield to the push: the arm ends further back than the freeze leaves it, with less
+    # than half its final force. The torque reflex follows the push away (tens of cm); the admittance
+    # (K_R = 0.01 rad/(Nm s), the preset's) moves its reference back only while the estimate says the
+    # wall pushes, so it stops where the force has gone (a few mm, the tissue's compression).
     for name in ("paper-A-torque-reflex", "paper-A-admittance"):
         r = runs[name].summary()
-        assert r["retreat_m"] > 0.02 and r["final_contact_force_N"] < 0.5 * a["final_contact_force_N"]
+        assert r["retreat_m"] > a["retreat_m"] and r["final_contact_force_N"] < 0.5 * a["final_contact_force_N"]
+    assert runs["paper-A-torque-reflex"].summary()["retreat_m"] > 0.02
     release = runs["paper-A-release"]
     t_i, t_det = release["t_interp"], release.summary()["detection_time_s"]
     # Frozen at the detection, released after 0.2 s quiet, and the interpolation time moved on again
