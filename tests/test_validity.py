@@ -120,8 +120,10 @@ def test_torque_held_at_the_limit_for_more_than_the_share_of_the_contact():
     out = validity.check(_cfg(), _recording(saturated_steps=100), [_part()], SPEED_OK)
     assert out["valid"]
     reasons = validity.check(_cfg(), _recording(saturated_steps=150), [_part()], SPEED_OK)["invalid_reasons"]
-    assert reasons == ["torque saturation: a joint torque at its motor limit for 75 % of the contact (allowed 50 %; "
-                       "j2)"]
+    assert reasons == ["torque saturation: a joint torque at its motor limit for 75 % of the contact, over the 50 % "
+                       "allowed (j2)"]
+    # a run's reasons are joined with "; " in the tables (tables.reason_rules splits there): none may hold one
+    assert all("; " not in r for r in reasons)
 
 
 def test_penetration_beyond_twice_the_depth_at_the_transient_limit():

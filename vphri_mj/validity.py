@@ -63,9 +63,10 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
         share = float(sat[touching].mean())
         if share > v.saturated_share:
             held = np.flatnonzero(np.any(rec["saturated"][touching] > 0, axis=0))
+            # no "; " inside a reason: tables join a run's reasons with it (tables.reason_rules splits there)
             reasons.append(f"torque saturation: a joint torque at its motor limit for {100 * share:.0f} % of the "
-                           f"contact (allowed {100 * v.saturated_share:.0f} %; "
-                           f"{', '.join(rec.joint_names[j] for j in held)})")
+                           f"contact, over the {100 * v.saturated_share:.0f} % allowed "
+                           f"({', '.join(rec.joint_names[j] for j in held)})")
     for p in parts:
         r = iso.region(p["body_region"])
         depth_limit = v.compression_factor * r.transient_N / p["stiffness_N_per_m"]
