@@ -190,6 +190,7 @@ def test_a_diverged_run_is_invalid_and_a_sweep_row_says_so():
     assert not s["valid"] and s["invalid_reasons"][0].startswith("diverged: the simulation became unstable")
     row = work(("r1", {}, stiff))  # the checks refuse it before it runs: not run
     assert row["status"] == "failed" and row["valid"] is False and row["invalid_reason"].startswith("not run: ")
+    assert "; " not in row["invalid_reason"]  # one reason (the tables split a run's reasons at "; ")
     row = work(("r2", {}, dataclasses.replace(vphri_mj.preset("paper-A"), duration=1.2)))
     assert row["status"] == "ok" and row["valid"] is True and row["invalid_reason"] == ""
     assert row["within_limits"] is True and row["verdict"].startswith("within the limits")

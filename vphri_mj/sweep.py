@@ -585,7 +585,9 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig]) -> dict[str, Any]:
         row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
         # never a measurement: a run that diverged is invalid (validity.py), one the checks refused was not run
         row["valid"] = False
-        row["invalid_reason"] = f"{'diverged' if isinstance(exc, SimulationError) else 'not run'}: {exc}"
+        # one reason: no "; " inside it (the tables join a run's reasons with it, tables.reason_rules)
+        row["invalid_reason"] = (f"{'diverged' if isinstance(exc, SimulationError) else 'not run'}: "
+                                 + str(exc).replace("; ", ", "))
     return row
 
 
