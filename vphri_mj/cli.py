@@ -101,7 +101,7 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         keys = ("peak_joint_speed_rad_s", "free_motion_margin")
     else:
         keys = ("peak_contact_force_N", "final_contact_force_N", "first_contact_time_s", "max_penetration_m",
-                "impact_peak_force_N")
+                "impact_peak_force_N", "tcp_speed_at_contact_mm_s")
     for k in keys:
         print(f"  {k:32s} {_fmt_value(s.get(k))}")
     if s.get("first_contact_time_s") is not None:
