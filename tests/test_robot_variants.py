@@ -10,13 +10,15 @@ import pytest
 import vphri_mj
 from vphri_mj.errors import SimulationError
 
-#: Through the contact (0.54 T_f = 1.08 s) and 0.42 s beyond it: long enough for the reactions.
-DURATION = 1.5
+#: How long a run goes on after the contact (at 0.54 T_f: 1.08 s on the Panda's T_f = 2 s, 2.16 s on the
+#: UR5e's 4 s) [s]: long enough for the reactions.
+AFTER_CONTACT_S = 0.42
 
 
 def run(name: str, joint: dict | None = None, **detection):
     cfg = vphri_mj.preset(name)
-    cfg = dataclasses.replace(cfg, duration=DURATION, detection=dataclasses.replace(cfg.detection, **detection),
+    duration = round(0.54 * cfg.trajectory.t_final + AFTER_CONTACT_S, 6)
+    cfg = dataclasses.replace(cfg, duration=duration, detection=dataclasses.replace(cfg.detection, **detection),
                               joint=dataclasses.replace(cfg.joint, **(joint or {})))
     return vphri_mj.simulate(cfg)
 
@@ -33,7 +35,10 @@ def test_momentum_observer_detects_in_a_and_b(robot):
     b = run(f"{name}-B", estimator="momentum").summary()
     # In A it sees the wall's torque directly, not through the PD's effort: no later than Eq. 15.
     assert a["detection_time_s"] <= base["A"]["detection_time_s"]
-    assert a["detection_time_s"] - a["first_contact_time_s"] < 0.02
+    # within 20 ms of the contact at the paper's T_f = 2 s; the force near contact grows as v k t, so the time
+    # to reach a threshold scales with 1 / v, i.e. with T_f (the UR5e's preset runs at 4 s: 40 ms)
+    t_f = vphri_mj.preset(f"{name}-A").trajectory.t_final
+    assert a["detection_time_s"] - a["first_contact_time_s"] < 0.02 * t_f / 2.0
     # In B it detects where the paper's estimator never does (its springs pass less than the threshold).
     assert base["B"]["detection_time_s"] is None and b["detection_time_s"] is not None
 
