@@ -1,10 +1,12 @@
 """The diagnosis of a failed run (vphri_mj.stability.diagnose), on a real diverging run.
 
-ur3-pick-place-B at 0.3 of the joint limits (a built-in risk map's clamped hand, case B) diverges:
-the arm touches the hand at 6.24 s, the light links (case B leaves them no armature) are knocked
-past their rated speeds, the wrist springs let go, and at 7.315 s wrist_2 spins at -108 rad/s, past
-the loop's 100 rad/s. Every explicit mode is stable at its 1 ms timestep (stability number 0.3): the
-old diagnosis blamed the worst mode at the start and offered a timestep the run already met.
+A run of the built-in risk map (base ur3-pick-place-B, case B, speed scale 0.5) with a clamped hand
+below the flange's path at the pick: the arm touches the hand at 0.491 s, the light links (case B
+leaves them no armature) are knocked past their rated speeds (wrist 3 first, 13 ms later), and at
+0.52 s wrist 3 spins past the loop's 100 rad/s. Every explicit mode is stable at its 1 ms timestep:
+the old diagnosis blamed the worst mode at the start and offered a timestep the run already met.
+(Until issue 20 the base preset itself diverged at 0.3 of its joint limits; its hand now lies on the
+place spot, where case B is valid, so the test places the hand as the risk map did.)
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ from vphri_mj.robots import robot
 from vphri_mj.scenario_io import load_scenario
 from vphri_mj.simulation import Scenario
 
-DIVERGES = {"task.speed_scale": 0.3, "duration": 7.5}  # the failure comes at 7.315 s
+#: The risk map's run (results.csv of `vphri sweep risk-map`): the failure comes at 0.52 s.
+DIVERGES = {"wall.pos": [0.084787, -0.392609, 0.174007], "wall.euler": [0.0, 0.0, 3.070787],
+            "wall.body_region": "hand", "wall.mount": "clamped", "task.speed_scale": 0.5, "duration": 0.6}
 
 
 @pytest.fixture(scope="module")
