@@ -184,17 +184,8 @@ def shaping(params: dict[str, Any]) -> dict[str, Any]:
 
 # --- the table ---------------------------------------------------------------------------------------
 
-def _num(x) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _bool(x) -> bool | None:
-    if isinstance(x, bool):
-        return x
-    return {"True": True, "true": True, "False": False, "false": False}.get(str(x))
+#: A table's cells as numbers and flags: the tables module's readers (one definition).
+_num, _bool = tables.num, tables.flag
 
 
 def speed_key(sweep) -> str | None:
