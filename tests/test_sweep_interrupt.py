@@ -89,6 +89,7 @@ def read_table(path: Path) -> list[list[str]]:
 
 def interrupt(cmd: list[str], out: Path, delay: float, reference: list[list[str]]) -> dict:
     """Run `cmd`, send SIGINT to its process group after `delay` s and check the outcome."""
+    existed = out.exists()  # a resumed sweep's directory was there before
     proc = start(cmd)
     time.sleep(delay)
     if proc.poll() is not None:  # it finished before the interrupt: a complete sweep
@@ -131,7 +132,9 @@ def interrupt(cmd: list[str], out: Path, delay: float, reference: list[list[str]
         assert proc.returncode == 130, f"SIGINT after {delay} s: exit code {proc.returncode}\n{stderr}\n{stdout}"
         assert "Traceback" not in stderr, stderr
         if "no partial output was left behind" in stderr:
-            assert not out.exists()
+            # interrupted before it wrote anything: a new directory is not there, a resumed one is as it was
+            # (its table is checked below); seen once when a resumed sweep was interrupted during its start-up
+            assert out.exists() == existed
         else:
             assert "interrupted" in stdout and "run the same command again" in stdout, stdout
     if out.exists():  # a readable table: the header, and only whole rows equal to the uninterrupted ones
