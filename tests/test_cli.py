@@ -42,6 +42,11 @@ def test_reproduce_writes_every_file(reproduced):
     assert {"paper-B-physical", "paper-A-momentum", "paper-A-torque-reflex", "paper-B-fig3-gravity-aware"} <= set(
         combined["extensions"])
     assert "| paper-B-physical | B-physical |" in table
+    # every run's verdict, from valid runs only: the paper's pair in words, each variant in its row
+    assert f"A: {combined['A']['verdict']}; B: {combined['B']['verdict']}." in table
+    rows = [line for line in table.splitlines() if line.startswith("| paper-")]
+    assert rows and all(line.endswith(("| within |", "| OVER |")) or "| no verdict (invalid: " in line
+                        for line in rows)
     for name in ("fig6_trajectory", "fig7_joints", "fig8_stiffness", "fig9_11_contact_force",
                  "fig10_final_configurations", "deflection_and_g", "extensions_contact_force"):
         png = (reproduced / f"{name}.png").read_bytes()

@@ -61,6 +61,14 @@ def _fmt(v, unit: str) -> str:
     return str(v)
 
 
+def _verdict_word(s: dict) -> str:
+    """A run's verdict in a table cell: within, OVER, or no verdict (an invalid run, with its first rule)."""
+    if not s.get("valid", False):
+        reasons = s.get("invalid_reasons") or ["unknown"]
+        return f"no verdict (invalid: {reasons[0].split(':')[0]})"
+    return "within" if s.get("within_limits") else "OVER"
+
+
 def summary_markdown(results: dict[str, Result], combined: dict) -> str:
     a, b = combined["A"], combined["B"]
     lines = ["# vphri_mj: the paper's case A vs case B", "",
@@ -70,6 +78,8 @@ def summary_markdown(results: dict[str, Result], combined: dict) -> str:
     for key, label, unit, pa, pb in COMPARED:
         lines.append(f"| {label} | {_fmt(pa, unit) if pa is not None else '-'} | {_fmt(a.get(key), unit)} | "
                      f"{_fmt(pb, unit) if pb is not None else '-'} | {_fmt(b.get(key), unit)} |")
+    lines += ["", f"Verdicts (ISO/TS 15066, from valid runs only: {notes_path()}, \"Valid runs only\"): A: "
+              f"{a.get('verdict')}; B: {b.get('verdict')}."]
     r = combined["ratios"]
     pr = PAPER["B"]["peak"] / PAPER["A"]["peak"]
     bp = combined.get("extensions", {}).get("paper-B-physical", {})
@@ -92,7 +102,7 @@ def summary_markdown(results: dict[str, Result], combined: dict) -> str:
     if ext:
         lines += ["", "## Beyond the paper", "",
                   "| scenario | case | estimator | reaction | peak [N] | impact peak [N] | final [N] | "
-                  "detection after contact [ms] | retreat [mm] |", "|---|---|---|---|---|---|---|---|---|"]
+                  "detection after contact [ms] | retreat [mm] | verdict |", "|---" * 10 + "|"]
         for name, s in {"paper-A": a, "paper-B": b, **ext}.items():
             cfg = results[name].config if name in results else None
             delay = s.get("detection_delay_s")
@@ -100,7 +110,8 @@ def summary_markdown(results: dict[str, Result], combined: dict) -> str:
                 f"| {name} | {s['case']} | {cfg.detection.estimator if cfg else ''} | "
                 f"{cfg.detection.reaction if cfg else ''} | {s['peak_contact_force_N']:.1f} | "
                 f"{(s.get('impact_peak_force_N') or 0):.1f} | {s['final_contact_force_N']:.1f} | "
-                f"{'none' if delay is None else f'{1000 * delay:.0f}'} | {1000 * (s.get('retreat_m') or 0):.1f} |")
+                f"{'none' if delay is None else f'{1000 * delay:.0f}'} | {1000 * (s.get('retreat_m') or 0):.1f} | "
+                f"{_verdict_word(s)} |")
         lines += ["", "B-physical keeps the motor inertia on the link (a real geared UR3): its impact is A's; "
                   "the momentum observer detects without acceleration or desired trajectory; the reflexes "
                   "retreat; the gravity-aware trigger keeps q2 at Kmax under its own weight (the notes named above)."]
