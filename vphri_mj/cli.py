@@ -476,7 +476,12 @@ def _log_to_stderr() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:  # Ctrl-C while the arguments are parsed (before any command ran): a clean 130, no traceback
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("vphri: interrupted; no partial output was left behind", file=sys.stderr)
+        _ignore_further_interrupts()
+        return 130
     _log_to_stderr()
     from . import provenance
 
