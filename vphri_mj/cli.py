@@ -476,12 +476,16 @@ def _log_to_stderr() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:  # Ctrl-C while the arguments are parsed (before any command ran): a clean 130, no traceback
-        args = build_parser().parse_args(argv)
+    try:  # Ctrl-C before the command runs (while the arguments are parsed): a clean 130, no traceback
+        return _main(argv)
     except KeyboardInterrupt:
         print("vphri: interrupted; no partial output was left behind", file=sys.stderr)
         _ignore_further_interrupts()
         return 130
+
+
+def _main(argv: list[str] | None) -> int:
+    args = build_parser().parse_args(argv)
     _log_to_stderr()
     from . import provenance
 
