@@ -115,7 +115,8 @@ def interrupt(cmd: list[str], out: Path, delay: float, reference: list[list[str]
         # command runs: the package holds the SIGINT until its imports are done (raised inside them it
         # could be lost), then Python ends itself by SIGINT, as it does for any KeyboardInterrupt left
         # uncaught (the shell reports 130). Nothing can have been written yet.
-        assert proc.returncode == -signal.SIGINT and not out.exists(), stderr
+        # (a resumed sweep's directory was there before, and is as it was: its table is checked below)
+        assert proc.returncode == -signal.SIGINT and out.exists() == existed, stderr
     elif proc.returncode == -signal.SIGINT and not stderr and "sweep interrupt: " in stdout:
         # The command had done its work and printed its summary, and the SIGINT came in the last steps
         # of the interpreter's exit, after Python gave SIGINT its default action back: the kernel ended
