@@ -171,11 +171,6 @@ class Result:
         out["checks_overridden"] = list(self.provenance.get("checks_overridden", []))
         return _clean(out)
 
-    @property
-    def valid(self) -> bool:
-        """Whether a real arm and body could produce this run (vphri_mj.validity): only then a verdict."""
-        return bool(self.summary()["valid"])
-
     def save(self, directory: str | os.PathLike) -> Path:
         """Write into `directory`, each file atomically: timeseries.csv (units in the header),
         summary.json, scenario.toml (the whole resolved scenario: ``vphri run DIR/scenario.toml``

@@ -48,11 +48,8 @@ LIMIT_STYLE = {"transient": "--", "quasi-static": ":"}
 INVALID_LABEL = "invalid run: no verdict (vphri_mj.validity)"
 
 
-def _num(x) -> float:
-    try:
-        return float(x)
-    except (TypeError, ValueError):
-        return math.nan
+#: A table's cell as a number (NaN where it is none): the tables module's reader (one definition).
+_num = tables.num
 
 
 def _save(fig, path: Path) -> str:

@@ -31,8 +31,6 @@ import numpy as np
 
 from . import iso
 
-RULES = ("diverged", "joint speed", "torque saturation", "penetration", "part travel")
-
 
 def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) -> dict:
     """The run's validity: {"valid": bool, "invalid_reasons": ["<rule>: <detail>", ...]}.
