@@ -31,7 +31,9 @@ import numpy as np
 from ..human import iso
 from ..human import pressure as P
 from ..human.covers import covered_surface
-from ..human.surfaces import Cylinder, Edge, describe, geom_surface, geom_surfaces
+from ..human.surfaces import Cylinder, Edge, describe, geom_features, geom_surface
+from ..sim.mjc import address
+from ..sim.poses import normals_in_geoms
 
 #: How far [m] the native contact's geom search looks (sim.contact.DISTMAX's reach).
 _DISTMAX = 0.05
@@ -128,7 +130,8 @@ def series(model: mujoco.MjModel, qpos_idx: np.ndarray, wall, rec) -> dict[str, 
     (its parts, arm geoms and their [[surface]] overrides). A body part's box does not turn (clamped, or
     on slide joints), so its frame is read once; the arm is posed only at steps whose surface depends
     on the normal (a capsule, cylinder or box without an override) or whose geom is not recorded. The
-    steps are taken together: per arm geom, the features its normals meet (surfaces.geom_surfaces), then
+    steps are taken together: the normals turned into their geoms' frames by a compiled loop
+    (sim.poses.normals_in_geoms), per arm geom the features they meet (surfaces.geom_features), then
     per surface and line length the contact model on all their forces (pressure.contact_pressures)."""
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -137,69 +140,79 @@ def series(model: mujoco.MjModel, qpos_idx: np.ndarray, wall, rec) -> dict[str, 
     # a soft cover widens the contact (human.covers.covered_surface): its thickness [mm] per arm geom
     cover_mm = {int(g): 1000.0 * float(wall.cover[i, 0]) for i, g in enumerate(wall.arm_geoms)
                 if getattr(wall, "cover", None) is not None and wall.cover[i, 0] > 0}
-    q = rec["q"]
+    # per geom: its surface does not depend on the normal (an override, or a shape without features)
+    fixed_shape = np.array([override.get(g) is not None or int(model.geom_type[g]) in _NORMAL_FREE
+                            for g in range(model.ngeom)], bool)
+    q = np.ascontiguousarray(rec["q"], dtype=float)
+    idx = np.ascontiguousarray(qpos_idx, dtype=np.int64)
     words: dict = {}
     out = {}
     for part in wall.parts:
         name, region = part.name, part.cfg.body_region
         force = np.asarray(rec[f"{name}_force_norm"], float)
-        normals = np.asarray(rec[f"{name}_normal"], float)
+        normals = np.ascontiguousarray(rec[f"{name}_normal"], dtype=float)
         half = np.asarray(part.cfg.size, float)
         part_rot = xmat[part.geom].reshape(3, 3).copy()
         n = force.shape[0]
         area, peak, kind = np.zeros(n), np.zeros(n), np.full(n, -1, np.int64)
-        shapes, line = [None] * n, np.full(n, np.nan)
+        line = np.full(n, np.nan)
         steps = np.flatnonzero(force > 0)
         geoms = np.asarray(rec[f"{name}_geom"], float)[steps].astype(np.int64)
-        posed = np.array([g < 0 or override.get(int(g)) is None and int(model.geom_type[g]) not in _NORMAL_FREE
-                          for g in geoms.tolist()], bool)
-        local = np.zeros((steps.size, 3))  # the normal in its geom's frame, where the surface depends on it
-        for i in np.flatnonzero(posed):
-            qpos[qpos_idx] = q[steps[i]]
+        posed = (geoms < 0) | ~fixed_shape[np.maximum(geoms, 0)]
+        for i in np.flatnonzero(geoms < 0).tolist():  # native contact: the deepest geom at this step
+            qpos[idx] = q[steps[i]]
             mujoco.mj_kinematics(model, data)
-            if geoms[i] < 0:  # native contact: the deepest geom at this step
-                geoms[i] = _deepest(model, data, wall.arm_geoms, part.geom)
-                if geoms[i] < 0 or override.get(int(geoms[i])) is not None or \
-                        int(model.geom_type[geoms[i]]) in _NORMAL_FREE:
-                    posed[i] = False
-                    continue
-            local[i] = xmat[geoms[i]].reshape(3, 3).T @ normals[steps[i]]
+            geoms[i] = _deepest(model, data, wall.arm_geoms, part.geom)
+            posed[i] = geoms[i] >= 0 and not fixed_shape[geoms[i]]
+        at_posed = np.flatnonzero(posed)
+        local = np.zeros((steps.size, 3))  # the normal in its geom's frame, where the surface depends on it
+        turned = np.zeros((at_posed.size, 3))
+        normals_in_geoms(address(model), address(data), qpos, idx, xmat, q, steps[at_posed], geoms[at_posed],
+                         normals, turned)
+        local[at_posed] = turned
         posed &= np.any(local != 0.0, axis=1)  # a zero normal: the geom's default feature
+        table: list = []  # the part's distinct surfaces; codes[i]: row i's (-1: none)
+        number: dict = {}
+
+        def code(sf) -> int:
+            if sf not in number:
+                number[sf] = len(table)
+                table.append(sf)
+            return number[sf]
+
+        codes = np.full(steps.size, -1, np.int64)
         found = geoms >= 0
-        surface = [None] * steps.size
         for g in np.unique(geoms[found]).tolist():
             rows = np.flatnonzero(found & (geoms == g))
             fixed = override.get(g)
-            if fixed is None:
-                fixed = geom_surface(model.geom_type[g], model.geom_size[g], None)
+            codes[rows] = code(fixed if fixed is not None else geom_surface(model.geom_type[g], model.geom_size[g],
+                                                                            None))
             at = rows[posed[rows]]
-            for i in rows:
-                surface[i] = fixed
             if at.size:
-                for i, sf in zip(at.tolist(), geom_surfaces(model.geom_type[g], model.geom_size[g], local[at]),
-                                 strict=True):
-                    surface[i] = sf
+                which, features = geom_features(model.geom_type[g], model.geom_size[g], local[at])
+                codes[at] = np.array([code(sf) for sf in features], np.int64)[which]
             if g in cover_mm:
-                covered = {}
-                for i in rows.tolist():
-                    if surface[i] not in covered:
-                        covered[surface[i]] = covered_surface(surface[i], cover_mm[g])
-                    surface[i] = covered[surface[i]]
+                old = codes[rows]
+                for c in np.unique(old).tolist():
+                    codes[rows[old == c]] = code(covered_surface(table[c], cover_mm[g]))
         across = line_limits_mm(half, normals[steps] @ part_rot)  # rows: (R^T n)^T = n^T R
-        groups: dict = {}
-        for i, sf in enumerate(surface):
-            if sf is not None:
-                groups.setdefault((sf, float(across[i]) if isinstance(sf, (Edge, Cylinder)) else None), []).append(i)
-        for (sf, length), rows in groups.items():
-            rows = np.asarray(rows)
-            model_name, a_cm2, p_N, _ = P.contact_pressures(sf, force[steps[rows]], region, max_length_mm=length)
-            k = steps[rows]
-            area[k], peak[k], kind[k] = a_cm2, p_N, P.MODELS.index(model_name)
+        for c in np.unique(codes[codes >= 0]).tolist():
+            sf = table[c]
+            rows_c = np.flatnonzero(codes == c)
+            lengths = np.unique(across[rows_c]).tolist() if isinstance(sf, (Edge, Cylinder)) else [None]
+            for length in lengths:
+                rows = rows_c if length is None else rows_c[across[rows_c] == length]
+                model_name, a_cm2, p_N, _ = P.contact_pressures(sf, force[steps[rows]], region, max_length_mm=length)
+                k = steps[rows]
+                area[k], peak[k], kind[k] = a_cm2, p_N, P.MODELS.index(model_name)
+                line[k] = across[rows]
             if sf not in words:
                 words[sf] = describe(sf)
-            line[k] = across[rows]
-            for j in k.tolist():
-                shapes[j] = sf
-        text = tuple(words[sf] if sf is not None else "" for sf in shapes)
-        out[name] = PartPressure(area, peak, kind, text, tuple(shapes), line)
+        per_step = np.full(n, -1, np.int64)
+        per_step[steps] = codes
+        shapes = [None, *table]  # code + 1: -1 -> None
+        text = ["", *(words.get(sf, "") for sf in table)]
+        at = (per_step + 1).tolist()
+        out[name] = PartPressure(area, peak, kind, tuple(map(text.__getitem__, at)), tuple(map(shapes.__getitem__, at)),
+                                 line)
     return out

@@ -178,14 +178,20 @@ def _features(kind: int, size: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, l
     return idx, faces + edges + [Sphere(EDGE_RADIUS_MM)]
 
 
-def geom_surfaces(geom_type: int, size, normals, *, mesh_default: Surface | None = MESH_DEFAULT) -> list[Surface]:
-    """geom_surface for each row of `normals` (m, 3), the contact normals in the geom's own frame: the
-    same rules, decided for all rows at once (a run's contact steps, analysis/pressure.py)."""
+def geom_features(geom_type: int, size, normals, *,
+                  mesh_default: Surface | None = MESH_DEFAULT) -> tuple[np.ndarray, list[Surface]]:
+    """geom_surfaces as (index per row, the geom's surfaces): row i meets surfaces[index[i]]."""
     size = np.asarray(size, dtype=float).reshape(-1)
     kind = int(geom_type)
     if kind not in (GEOM_CAPSULE, GEOM_CYLINDER, GEOM_BOX):
-        return [geom_surface(kind, size, None, mesh_default=mesh_default)] * len(normals)
-    idx, surfaces = _features(kind, size[:3], _units(normals))
+        return np.zeros(len(normals), np.int64), [geom_surface(kind, size, None, mesh_default=mesh_default)]
+    return _features(kind, size[:3], _units(normals))
+
+
+def geom_surfaces(geom_type: int, size, normals, *, mesh_default: Surface | None = MESH_DEFAULT) -> list[Surface]:
+    """geom_surface for each row of `normals` (m, 3), the contact normals in the geom's own frame: the
+    same rules, decided for all rows at once (a run's contact steps, analysis/pressure.py)."""
+    idx, surfaces = geom_features(geom_type, size, normals, mesh_default=mesh_default)
     return [surfaces[i] for i in idx.tolist()]
 
 

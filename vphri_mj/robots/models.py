@@ -4,7 +4,7 @@ hundreds of times).
 A model is compiled once per file and handed out as a copy (``copy.deepcopy``: MuJoCo's mj_copyModel, every
 array as it is, so a run cannot tell a copy from a fresh compile and may change its copy as it likes). An
 entry is kept while none of the files it was read from changed (their modification times and sizes,
-robots.assets.model_files: the MJCF file, its includes and assets, stat'ed at each use), at most SIZE of
+robots.assets.current_files: the MJCF file, its includes and assets and their folders, stat'ed at each use), at most SIZE of
 them (the least recently used goes first). Measured on the UR3's scene: compiling 24 ms, a copy with
 the files' stat 1.3 ms.
 """
@@ -19,21 +19,10 @@ from pathlib import Path
 import mujoco
 
 from ..sim.dynamics import geomless_model
-from .assets import model_files
+from .assets import current_files
 
 #: Entries per cache: a sweep has a few bases (robots), each with a scene and its contact-free copy.
 SIZE = 8
-
-
-def _stamp(files: tuple[Path, ...]) -> tuple:
-    out = []
-    for f in files:
-        try:
-            st = f.stat()
-            out.append((st.st_mtime_ns, st.st_size))
-        except OSError:
-            out.append(None)
-    return tuple(out)
 
 
 class ModelCache:
@@ -46,9 +35,8 @@ class ModelCache:
     def __call__(self, path) -> mujoco.MjModel:
         path = Path(path).resolve()
         entry = self.entries.get(path)
-        if entry is None or _stamp(entry[0]) != entry[1]:
-            files = model_files(path)
-            stamp = _stamp(files)
+        files, stamp = current_files(path)
+        if entry is None or entry[1] != stamp:
             model = self.build(path)
             entry = (files, stamp, model)
             self.entries[path] = entry

@@ -260,16 +260,16 @@ def _table(model: mujoco.MjModel, name: str, joints: tuple[str, ...], label: str
 
 
 @functools.lru_cache(maxsize=64)
-def _load(path: str, mtimes_ns: tuple[int, ...], joints: tuple[str, ...] | None, flange_site: str | None,
+def _load(path: str, mtimes_ns: tuple, joints: tuple[str, ...] | None, flange_site: str | None,
           label: str, limits_given: bool = False) -> dict:
     """describe_model of the file `path`, cached while none of the files it reads changes (mtimes_ns:
-    theirs, assets.model_files)."""
+    their stamp, assets.current_files)."""
     _check_masses(Path(path), label)
     return describe_model(_compile(Path(path)), joints, flange_site, label, limits_given)
 
 
-def _mtimes(path: Path) -> tuple[int, ...]:
-    return tuple(f.stat().st_mtime_ns if f.is_file() else -1 for f in assets.model_files(path))
+def _mtimes(path: Path) -> tuple:
+    return assets.current_files(path)[1]
 
 
 def robot(spec: str = assets.DEFAULT_ROBOT, joints: tuple[str, ...] | None = None,

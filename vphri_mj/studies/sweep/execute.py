@@ -12,6 +12,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ...analysis.pfl import robot_mass
 from ...core.errors import SimulationError, VphriError
 from ...core.parallel import dask_client, executor, hold_sigint
@@ -58,14 +60,16 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig], prepare=None) -> dict
     simulate's (shared.FreeMotion.prepare starts the run from a checkpoint of its free motion).
     ``row["steps"]`` (not a table column: the table is the same either way) is (first step run, the step
     the loop stopped at, end step: the recording's length; rows before the first and from the stop on were
-    the shared free motion's), ``row["end_rule"]`` why the loop stopped (simulate's provenance)."""
+    the shared free motion's), ``row["end_rule"]`` why the loop stopped (simulate's provenance),
+    ``row["contact_step"]`` the first step with a contact in its recording (None: none; also not a column)."""
     run_id, params, cfg = item
 
     row: dict[str, Any] = {"run_id": run_id, **params}
     row.update(robot_facts(cfg))
-    row["steps"], row["end_rule"] = (0, 0, 0), "failed"
+    row["steps"], row["end_rule"], row["contact_step"] = (0, 0, 0), "failed", None
     try:
         result = simulate(cfg, prepare=prepare)
+        row["contact_step"] = _contact_step(result)
         ran = result.provenance
         row["steps"] = (ran["first_step"], ran["simulated_to_step"], ran["end_step"])
         row["end_rule"] = ran["end_rule"]
@@ -76,6 +80,7 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig], prepare=None) -> dict
         row["status"], row["error"] = "ok", ""
     except Exception as exc:  # a failed run is a result, not the end of the sweep
         ran = getattr(getattr(exc, "result", None), "provenance", None) or {}
+        row["contact_step"] = _contact_step(getattr(exc, "result", None))
         if "end_step" in ran:
             row["steps"] = (ran["first_step"], ran["simulated_to_step"], ran["end_step"])
         row.update({k: None for k in METRICS})
@@ -86,6 +91,15 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig], prepare=None) -> dict
         row["invalid_reason"] = (f"{'diverged' if isinstance(exc, SimulationError) else 'not run'}: "
                                  + str(exc).replace("; ", ", "))
     return row
+
+
+def _contact_step(result) -> int | None:
+    """The first row of a run's recording with a contact, None if none (or no recording)."""
+    rec = getattr(result, "recording", None)
+    if rec is None or rec.length == 0:
+        return None
+    touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0)
+    return int(touching[0]) if touching.size else None
 
 
 class _Notes(logging.Handler):

@@ -8,7 +8,10 @@ metric of every run: text and integers exactly, floats within 1e-9 relative), an
 raw-MuJoCo limit: the time raw mj_step takes for the steps a pass simulated (sim/baseline.replay of the
 sweep's base, its own recorded joint torques and J^T F, as `vphri bench` measures it) over the pass's
 wall time. The figure for the shared pass against all the full pass's steps is above 1 when sharing
-beats simulating every step at MuJoCo's own speed. ``groups`` takes that many of the sweep's groups
+beats simulating every step at MuJoCo's own speed. And the ceiling of the speed-up under the same-table rule:
+a run simulates every step from its first contact to its end (its state is its own from the contact on:
+measured, it never returns to the free motion's, bit for bit, nor repeats itself), so with those steps
+the full pass's steps over them bound what sharing can gain, even at no cost per run. ``groups`` takes that many of the sweep's groups
 of shared free motion, drawn at random with a fixed seed (each with all its runs): a representative subset of a
 sweep too long to time twice.
 """
@@ -86,6 +89,8 @@ def bench_sweep(sweep: SweepConfig, groups: int | None = None, log=None) -> dict
         return run, sum(r["steps"][2] for r in rs) - run
 
     (full_run, _), (shared_run, skipped) = steps(full), steps(rows)
+    touched = [r for r in full if r["contact_step"] is not None]
+    own = sum(r["steps"][1] - r["contact_step"] for r in touched)  # from the first contact to the end (or failure)
     same = all(_same(a.get(k), b.get(k)) for a, b in zip(full, rows, strict=True) for k in ("run_id", *METRICS))
     raw = raw_us_per_step(next(iter(base_configs(sweep).values())))
     rules: dict[str, int] = {}
@@ -100,6 +105,7 @@ def bench_sweep(sweep: SweepConfig, groups: int | None = None, log=None) -> dict
         "full_raw_fraction": raw * 1e-6 * full_run / t_full,
         "shared_raw_fraction": raw * 1e-6 * shared_run / t_shared,
         "shared_vs_raw_all_steps": raw * 1e-6 * full_run / t_shared,
+        "touched_runs": len(touched), "own_steps": own, "ceiling": full_run / own if own else math.inf,
         "interval_steps": shared.INTERVAL, "sample_steps": shared.SAMPLE,
     }
 
@@ -117,4 +123,7 @@ def lines(out: dict) -> list[str]:
         f"raw mj_step {out['raw_us_per_step']:.2f} us/step: full runs at {out['full_raw_fraction']:.2f} of the "
         f"raw-MuJoCo limit, shared at {out['shared_raw_fraction']:.2f} of it for the steps it simulates "
         f"({out['shared_vs_raw_all_steps']:.2f} counted over all the full runs' steps)",
+        f"the ceiling: {out['touched_runs']} of {out['runs']} runs touch a body part, and from its first contact on "
+        f"a run is its own: {out['own_steps']} steps ({out['own_steps'] / max(out['full_steps'], 1):.0%} of the full "
+        f"runs'), which no sharing can skip with the same table: at most {out['ceiling']:.2f}x",
     ]
