@@ -194,3 +194,25 @@ def test_a_run_the_arm_passes_by_ends_early_with_the_whole_runs_recording():
         summary = early.summary()
         assert summary["simulated_from_s"] == ran["first_step"] * cfg.timestep
         assert summary["simulated_to_s"] == ran["simulated_to_step"] * cfg.timestep and summary["end_rule"] == rule
+
+
+def test_a_group_of_runs_leaves_no_reference_cycle_behind():
+    """A sweep worker frees each run's recording when the run is done, not at the garbage collector's next
+    full pass: the hooks a shared free motion sets on a Scenario (closures over it) are dropped when it has
+    run. Seen before: a worker at 3.4 GB after a group of 36 runs of the risk map."""
+    import gc
+
+    from vphri_mj.studies.sweep.execute import work_group
+
+    items = [("a", {}, _sample_run(0.55, 0.0, "A")), ("b", {}, _sample_run(0.55, -0.08, "A"))]
+    gc.collect()
+    gc.set_debug(gc.DEBUG_SAVEALL)
+    try:
+        rows = work_group(items)
+        gc.collect()
+        kept = {type(o).__name__ for o in gc.garbage} & {"Scenario", "FreeMotion", "Checkpoint", "Recording"}
+    finally:
+        gc.set_debug(0)
+        gc.garbage.clear()
+    assert [r["end_rule"] for r in rows] == ["end", "free-tail"]
+    assert kept == set()

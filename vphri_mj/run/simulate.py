@@ -268,11 +268,17 @@ class Scenario:
         """Run the loop from `start` (0, or a restored checkpoint's step) to the end, or until `after_chunk`
         ends it; the recording (SimulationError on an instability). A run whose rows were all filled before it
         started (``simulated_to`` set, e.g. by a prepare that took them from a shared run) runs nothing."""
-        if self.simulated_to is not None and self.recording.length == self.cfg.n_steps:
-            return self.recording
-        return run_engine(self.plant, self.components, self.signals, self.cfg.n_steps, self.inverse, progress,
-                          self.recording, diagnose=lambda r, k: stability.diagnose(self, r, k), start=self.start,
-                          chunk=chunk, after_chunk=self.after_chunk, stop_at=self.stop_at)
+        try:
+            if self.simulated_to is not None and self.recording.length == self.cfg.n_steps:
+                return self.recording
+            return run_engine(self.plant, self.components, self.signals, self.cfg.n_steps, self.inverse, progress,
+                              self.recording, diagnose=lambda r, k: stability.diagnose(self, r, k), start=self.start,
+                              chunk=chunk, after_chunk=self.after_chunk, stop_at=self.stop_at)
+        finally:
+            # the hook is for this execution, and it is usually a closure over this scenario (a shared free
+            # motion's): kept, that reference cycle would hold the recording (20-60 MB) until the garbage
+            # collector's next full pass; seen: a sweep worker at 3.4 GB after a group of 36 runs
+            self.after_chunk = None
 
     def run(self, progress: Callable[[int], None] | None = None) -> Result:
         try:
