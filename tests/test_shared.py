@@ -169,10 +169,13 @@ def _sample_run(along: float, across: float, case: str, mount: str = "transient"
 
 
 def test_a_run_the_arm_passes_by_ends_early_with_the_whole_runs_recording():
-    """The free tail (shared.FreeMotion.splice): a run whose body part the arm passes without touching stops
-    once the reach test rules out any later contact, its state there the free run's to the bit; every
-    column of its recording is then the uninterrupted run's, bit for bit. A run that is touched tries the
-    same and goes on (its state differs: the contact moved the arm), to the same recording too."""
+    """The free tail (shared.FreeMotion.splice): a run whose body part the arm passes without touching has no
+    contact at any of the free run's poses (the exact test, checkpoint.touch_step), so it starts at the last
+    checkpoint and takes the rest from the free run there, its state the free run's to the bit: no step is
+    simulated, and every column of its recording is the uninterrupted run's, bit for bit. A run that is
+    touched starts at the checkpoint before its first contact, which comes exactly where the test put it,
+    tries the tail after its last possible contact and goes on (its state differs: the contact moved the
+    arm), to the same recording too."""
     from vphri_mj.run.simulate import simulate
 
     runs = ((_sample_run(0.55, -0.08, "A"), "free-tail"), (_sample_run(0.55, 0.0, "A"), "end"))
@@ -183,12 +186,14 @@ def test_a_run_the_arm_passes_by_ends_early_with_the_whole_runs_recording():
         early = simulate(cfg, prepare=free.prepare)
         ran = early.provenance
         assert ran["end_rule"] == rule and ran["end_step"] == cfg.n_steps
-        assert 0 < ran["first_step"] < ran["simulated_to_step"]
+        touching = np.flatnonzero(whole.recording["n_contacts"] > 0)
         if rule == "free-tail":
-            assert ran["simulated_to_step"] < cfg.n_steps - 1000  # it ended early: over a second of the task
-            assert not np.any(whole.recording["n_contacts"] > 0)
+            assert touching.size == 0 and ran["expected_contact"] == (cfg.n_steps, False)
+            assert ran["first_step"] == ran["simulated_to_step"] == cfg.n_steps // 100 * 100  # nothing simulated
         else:
-            assert ran["simulated_to_step"] == cfg.n_steps and np.any(whole.recording["n_contacts"] > 0)
+            assert ran["expected_contact"] == (touching[0], True)  # exactly where the test put it
+            assert 0 < ran["first_step"] <= touching[0] < ran["first_step"] + 100  # the checkpoint before it
+            assert ran["simulated_to_step"] == cfg.n_steps
         a, b = whole.recording.array[:cfg.n_steps], early.recording.array[:cfg.n_steps]
         assert a.tobytes() == b.tobytes()  # every row and column, NaNs included
         summary = early.summary()
@@ -216,3 +221,30 @@ def test_a_group_of_runs_leaves_no_reference_cycle_behind():
         gc.garbage.clear()
     assert [r["end_rule"] for r in rows] == ["end", "free-tail"]
     assert kept == set()
+
+
+def test_a_run_that_contradicts_its_predicted_contact_is_run_whole(monkeypatch):
+    """The start of a run is only as good as the exact contact test; the run checks it: its first contact must
+    be where the test put it (execute.as_predicted), or the run is simulated again from t = 0 and its row says
+    so. Here the prediction is made 0.3 s late on purpose: the run started from it misses its contact, and the
+    row that is kept is the whole run's."""
+    from vphri_mj.studies.sweep import execute
+
+    items = [("touched", {}, _sample_run(0.55, 0.0, "A")), ("aside", {}, _sample_run(0.55, -0.08, "A"))]  # one group
+    whole = [execute.work(item) for item in items]
+    assert whole[0]["contact_step"] is not None and whole[1]["contact_step"] is None
+    honest = execute.work_group(items)
+    assert [execute.MISPREDICTED in r["warnings"] for r in honest] == [False, False]
+    assert honest[0]["steps"][0] > 0 and honest[0]["expected_contact"] == (whole[0]["contact_step"], True)
+    exact = shared.FreeMotion.first_contact
+
+    def late(self, sc):
+        step, touched = exact(self, sc)
+        return (step + 300, True) if touched else (step, touched)
+
+    monkeypatch.setattr(shared.FreeMotion, "first_contact", late)
+    rows = execute.work_group(items)
+    assert [execute.MISPREDICTED in r["warnings"] for r in rows] == [True, False]
+    assert rows[0]["steps"] == (0, whole[0]["steps"][1], whole[0]["steps"][2])  # run again from t = 0
+    for a, b in zip(whole, rows, strict=True):
+        assert [k for k in execute.METRICS if not (a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]))] == []

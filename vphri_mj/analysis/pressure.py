@@ -125,6 +125,14 @@ def _deepest(model, data, arm_geoms, part_geom: int) -> int:
 _NORMAL_FREE = {0, 1, 2, 4, 7, 8}
 
 
+def _code(table: list, number: dict, sf) -> int:
+    """The index of surface `sf` in `table` (its number in `number`), appended if new."""
+    if sf not in number:
+        number[sf] = len(table)
+        table.append(sf)
+    return number[sf]
+
+
 def series(model: mujoco.MjModel, qpos_idx: np.ndarray, wall, rec) -> dict[str, PartPressure]:
     """Each body part's PartPressure over the recording `rec`. `wall`: the run's run.walls.WallSetup
     (its parts, arm geoms and their [[surface]] overrides). A body part's box does not turn (clamped, or
@@ -173,28 +181,22 @@ def series(model: mujoco.MjModel, qpos_idx: np.ndarray, wall, rec) -> dict[str, 
         posed &= np.any(local != 0.0, axis=1)  # a zero normal: the geom's default feature
         table: list = []  # the part's distinct surfaces; codes[i]: row i's (-1: none)
         number: dict = {}
-
-        def code(sf) -> int:
-            if sf not in number:
-                number[sf] = len(table)
-                table.append(sf)
-            return number[sf]
-
         codes = np.full(steps.size, -1, np.int64)
         found = geoms >= 0
         for g in np.unique(geoms[found]).tolist():
             rows = np.flatnonzero(found & (geoms == g))
             fixed = override.get(g)
-            codes[rows] = code(fixed if fixed is not None else geom_surface(model.geom_type[g], model.geom_size[g],
-                                                                            None))
+            if fixed is None:
+                fixed = geom_surface(model.geom_type[g], model.geom_size[g], None)
+            codes[rows] = _code(table, number, fixed)
             at = rows[posed[rows]]
             if at.size:
                 which, features = geom_features(model.geom_type[g], model.geom_size[g], local[at])
-                codes[at] = np.array([code(sf) for sf in features], np.int64)[which]
+                codes[at] = np.array([_code(table, number, sf) for sf in features], np.int64)[which]
             if g in cover_mm:
                 old = codes[rows]
                 for c in np.unique(old).tolist():
-                    codes[rows[old == c]] = code(covered_surface(table[c], cover_mm[g]))
+                    codes[rows[old == c]] = _code(table, number, covered_surface(table[c], cover_mm[g]))
         across = line_limits_mm(half, normals[steps] @ part_rot)  # rows: (R^T n)^T = n^T R
         for c in np.unique(codes[codes >= 0]).tolist():
             sf = table[c]

@@ -4,8 +4,8 @@ hundreds of times).
 A model is compiled once per file and handed out as a copy (``copy.deepcopy``: MuJoCo's mj_copyModel, every
 array as it is, so a run cannot tell a copy from a fresh compile and may change its copy as it likes). An
 entry is kept while none of the files it was read from changed (their modification times and sizes,
-robots.assets.current_files: the MJCF file, its includes and assets and their folders, stat'ed at each use), at most SIZE of
-them (the least recently used goes first). Measured on the UR3's scene: compiling 24 ms, a copy with
+robots.assets.current_files: the MJCF file, its includes and assets and their folders, stat'ed at each use),
+at most SIZE of them (the least recently used goes first). Measured on the UR3's scene: compiling 24 ms, a copy with
 the files' stat 1.3 ms.
 """
 

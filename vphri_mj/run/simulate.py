@@ -237,6 +237,9 @@ class Scenario:
         self.stop_at: int | None = None  # run_engine's: a step at which after_chunk is called too
         self.simulated_to: int | None = None  # the step the loop stopped at, if the rows after it were filled
         self.end_rule = "end"  # why the loop stopped: "end" (of the task), or the rule that filled the rest
+        # a prepare's prediction of the first contact, checked against the run's own: (step, touched), touched
+        # False for "none before that step" (studies/sweep/shared.py)
+        self.expected_contact: tuple[int, bool] | None = None
 
     def states(self) -> dict[str, tuple]:
         """Each component's State by name: what the loop carries from step to step (checkpoint.py)."""
@@ -328,6 +331,8 @@ def simulate(cfg: ScenarioConfig | ResolvedScenario, progress: Callable[[int], N
         prepare(sc)
     record = {"started_at": started, "forced": bool(force), "checks_overridden": overridden,
               "first_step": sc.start}
+    if sc.expected_contact is not None:
+        record["expected_contact"] = sc.expected_contact
     try:
         result = sc.run(progress)
     except SimulationError as exc:

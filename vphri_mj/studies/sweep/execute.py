@@ -72,7 +72,7 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig], prepare=None) -> dict
         row["contact_step"] = _contact_step(result)
         ran = result.provenance
         row["steps"] = (ran["first_step"], ran["simulated_to_step"], ran["end_step"])
-        row["end_rule"] = ran["end_rule"]
+        row["end_rule"], row["expected_contact"] = ran["end_rule"], ran.get("expected_contact")
         summary = result.summary()
         row.update({k: summary.get(k) for k in METRICS})
         row.update(_pressure_cells(summary.get("body_parts") or []))
@@ -83,6 +83,7 @@ def work(item: tuple[str, dict[str, Any], ScenarioConfig], prepare=None) -> dict
         row["contact_step"] = _contact_step(getattr(exc, "result", None))
         if "end_step" in ran:
             row["steps"] = (ran["first_step"], ran["simulated_to_step"], ran["end_step"])
+        row["expected_contact"] = ran.get("expected_contact")
         row.update({k: None for k in METRICS})
         row["status"], row["error"] = "failed", f"{type(exc).__name__}: {exc}"
         # never a measurement: a run that diverged is invalid (validity.py), one the checks refused was not run
@@ -137,7 +138,30 @@ def work_group(items: list[tuple[str, dict[str, Any], ScenarioConfig]]) -> list[
     except Exception:  # a scenario that cannot be built: each run says why, from step 0
         free = None
     prepare = free.prepare if free is not None and free.ok else None
-    return [work_noting_warnings(item, prepare) for item in items]
+    rows = []
+    for item in items:
+        row = work_noting_warnings(item, prepare)
+        if not as_predicted(row):  # never trust a start the run itself contradicts: it is run whole
+            row = work_noting_warnings(item)
+            row["warnings"] = [*row["warnings"], MISPREDICTED]
+        rows.append(row)
+    return rows
+
+
+#: The warning of a run whose first contact was not where its shared free motion's exact test put it.
+MISPREDICTED = ("a run's first contact was not where the shared free motion's contact test put it; that run was "
+                "simulated again from t = 0 (its row is the whole run's; please report this)")
+
+
+def as_predicted(row: dict[str, Any]) -> bool:
+    """Whether a run's first contact (``row["contact_step"]``) is where the shared free motion predicted it
+    (``row["expected_contact"]``: (step, touched); touched False: none before that step); True without one."""
+    expected = row.get("expected_contact")
+    if expected is None:
+        return True
+    step, touched = expected
+    actual = row.get("contact_step")
+    return actual == step if touched else actual is None or actual >= step
 
 
 def warning_lines(counts: dict[str, int]) -> list[str]:

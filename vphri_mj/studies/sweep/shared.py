@@ -54,6 +54,7 @@ time per worker (at most 44 MB on the built-in risk map), freed when its runs ar
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import mujoco
@@ -63,6 +64,7 @@ from ...run.simulate import FATAL, Scenario
 from ...scenario.config import ScenarioConfig
 from ...sim import checkpoint as snapshot
 from ...sim import contact, recorder
+from ...sim.mjc import address
 
 #: Steps between checkpoints: 0.1 s at the presets' 1 ms, so a run starts at most that (plus the
 #: travel bound's slack) before its first possible contact, for 7 kB a checkpoint.
@@ -140,6 +142,8 @@ class FreeMotion:
         self.ok = True
         rec = sc.recording
         self.head = rec.array
+        # the arm's pose at every step, for the exact contact test (checkpoint.touch_step)
+        self.q, self.qpos_idx = np.ascontiguousarray(rec["q"]), np.ascontiguousarray(sc.plant.qpos_idx, np.int64)
         model, walls = sc.plant.model, sc.components.wall[0]
         part_dofs = walls.part_dofs[walls.part_dofs >= 0]
         # qd holds every arm dof only if the model's dofs are the robot's joints and the parts' slides
@@ -184,24 +188,60 @@ class FreeMotion:
     def nbytes(self) -> int:
         """What it holds [bytes]: the recording, the checkpoints and the geoms' poses."""
         return int(self.head.nbytes + sum(c.nbytes for c in self.checkpoints) + self.xpos.nbytes
-                   + self.zaxis.nbytes + self.travel.nbytes)
+                   + self.zaxis.nbytes + self.travel.nbytes + self.q.nbytes)
 
-    def start_index(self, sc: Scenario) -> int:
-        """The checkpoint a run (its Scenario, in its initial state) starts from: the last one at or before
-        the first sample interval in which an arm geom might reach one of its body parts; 0: from the start."""
+    def _parts(self, sc: Scenario) -> list[tuple]:
+        """Each of a run's body parts (its Scenario in its initial state) as the reach test takes it: its box's
+        centre, rotation and half extents."""
+        data, walls = sc.plant.data, sc.components.wall[0]
+        return [(data.geom_xpos[g].copy(), data.geom_xmat[g].copy(), np.ascontiguousarray(walls.half[b]))
+                for b, g in enumerate(walls.part_geom.tolist())]
+
+    def _scanner(self, sc: Scenario):
+        """checkpoint.touch_step for a run (its Scenario in its initial state) at the free run's poses: scan(k0, k1,
+        step) -> the first step of k0, k0 + step, .. (k1 excluded) at which it touches one of its parts, or -1."""
+        model, data, walls = sc.plant.model, copy.copy(sc.plant.data), sc.components.wall[0]  # its parts as placed
+        cover = np.ascontiguousarray(walls.cover[:, 0]) if walls.cover.shape[0] == walls.radius.size else \
+            np.zeros(walls.radius.size)
+        fromto = np.zeros(6)
+
+        def scan(k0: int, k1: int, step: int) -> int:
+            return int(snapshot.touch_step(address(model), address(data), data.qpos, self.qpos_idx, data.geom_xpos,
+                                           data.geom_xmat, self.q, k0, k1, step, walls.arm_geoms, walls.half_len,
+                                           walls.radius, cover, walls.part_geom, walls.half, fromto))
+        return scan
+
+    def first_contact(self, sc: Scenario) -> tuple[int, bool]:
+        """(step, touched): the step of a run's first contact while it moves as the free run does (its Scenario,
+        in its initial state), exactly, and True; if it touches nothing before the free run's rows end
+        (``clear_rows``), the end of the last sample interval within them (or the task's end), and False. The
+        reach test rules whole sample intervals out; the steps of the others are posed one by one and tested
+        as contact.eq13 tests them (checkpoint.touch_step). (0, False) where nothing is shared."""
+        if not self.ok or self.last == 0:
+            return 0, False
+        limit = int(np.count_nonzero(np.minimum(self.samples + self.sample, self.n_steps - 1) < self.clear_rows))
+        parts, scan, lo = self._parts(sc), self._scanner(sc), 0
+        while lo < limit:
+            first = min(lo + snapshot.first_reach(self.xpos[lo:limit], self.zaxis[lo:limit], self.half_len,
+                                                  self.radius, self.travel[lo:limit], c, r, h, MARGIN)
+                        for c, r, h in parts)
+            if first >= limit:
+                break
+            k0 = int(self.samples[first])
+            k = scan(k0, min(k0 + self.sample, self.clear_rows), 1)
+            if k >= 0:
+                return k, True
+            lo = first + 1
+        return (self.n_steps if limit >= self.samples.size else int(self.samples[limit])), False
+
+    def start_index(self, sc: Scenario, clear_to: int | None = None) -> int:
+        """The checkpoint a run (its Scenario, in its initial state) starts from: the last one at or before its
+        first contact (``first_contact``, or `clear_to` if given); 0: from the start."""
         if not self.ok or self.last == 0:
             return 0
-        data, walls = sc.plant.data, sc.components.wall[0]
-        first = int(np.count_nonzero(np.minimum(self.samples + self.sample, self.n_steps - 1) < self.clear_rows))
-        for b in range(walls.part_geom.size):
-            g = walls.part_geom[b]
-            center, rot = data.geom_xpos[g].copy(), data.geom_xmat[g].copy()
-            first = min(first, snapshot.first_reach(self.xpos[:first], self.zaxis[:first], self.half_len,
-                                                    self.radius, self.travel[:first], center, rot,
-                                                    np.ascontiguousarray(walls.half[b]), MARGIN))
-        # sample intervals 0..first-1 are clear: steps 0..samples[first] (or the end) touch nothing
-        clear_to = self.n_steps if first >= self.samples.size else int(self.samples[first])
+        clear_to = self.first_contact(sc)[0] if clear_to is None else clear_to
         index = min(clear_to // self.interval, self.last)
+        data = sc.plant.data
         rest_q, rest_v = data.qpos[self.part_qpos], data.qvel[self.part_dofs]
         nq, nv = sc.plant.model.nq, sc.plant.model.nv
         for i in range(1, index + 1):  # a transient part at rest, to the bit, at every checkpoint up to it
@@ -211,23 +251,33 @@ class FreeMotion:
                 return i - 1
         return index
 
+    def last_contact(self, sc: Scenario) -> int:
+        """The last step at which a run (its Scenario, in its initial state) would touch one of its body parts at
+        the free run's poses, exactly; -1 if at none. The reach test from the task's end (checkpoint.last_reach)
+        rules whole sample intervals out; the steps of the others are tested one by one, from the last."""
+        parts, scan, hi = self._parts(sc), self._scanner(sc), self.samples.size
+        while hi > 0:
+            last = max(snapshot.last_reach(self.xpos[:hi], self.zaxis[:hi], self.half_len, self.radius,
+                                           self.travel[:hi], c, r, h, MARGIN) for c, r, h in parts)
+            if last < 0:
+                return -1
+            k0 = int(self.samples[last])
+            k = scan(min(k0 + self.sample, self.n_steps) - 1, k0 - 1, -1)
+            if k >= 0:
+                return k
+            hi = last
+        return -1
+
     def tail_step(self, sc: Scenario, start: int) -> int | None:
         """The checkpoint step from which a run (its Scenario, in its initial state, started at `start`) may
         take the rest of its recording from the free run (``splice``): the first one at or after `start`
-        from which no arm geom can reach any of its body parts to the end of the task (the reach test of
-        ``start_index``, from the last sample interval that fails it), with the parts at rest (to the bit)
-        in every later checkpoint and row of the free run. None: no such step."""
+        after the last step at which it could touch one of its body parts at the free run's poses
+        (``last_contact``), with the parts at rest (to the bit) in every later checkpoint and row of the free
+        run. None: no such step."""
         if not self.ok or not self.reach_ok:
             return None
-        data, walls = sc.plant.data, sc.components.wall[0]
-        last = -1
-        for b in range(walls.part_geom.size):
-            g = walls.part_geom[b]
-            last = max(last, snapshot.last_reach(self.xpos, self.zaxis, self.half_len, self.radius, self.travel,
-                                                 data.geom_xpos[g].copy(), data.geom_xmat[g].copy(),
-                                                 np.ascontiguousarray(walls.half[b]), MARGIN))
-        clear_from = 0 if last < 0 else int(self.samples[last + 1]) if last + 1 < self.samples.size else self.n_steps
-        step = max(clear_from, start, self.still_from)
+        data = sc.plant.data
+        step = max(self.last_contact(sc) + 1, start, self.still_from)
         step = -(-step // self.interval) * self.interval  # a checkpoint's step
         if step >= self.n_steps:
             return None
@@ -272,8 +322,12 @@ class FreeMotion:
     def prepare(self, sc: Scenario) -> None:
         """Start a run of the group from its checkpoint (simulate's `prepare`), its own body parts kept:
         their contact state (sim/contact.py's State, that of no contact yet) and, for clamped parts,
-        their mocap poses; and end it at its tail step if its state there is the free run's (``splice``)."""
-        index = self.start_index(sc)
+        their mocap poses; and end it at its tail step if its state there is the free run's (``splice``).
+        The first contact it predicts goes with the run (``Scenario.expected_contact``): work_group checks it."""
+        first, touched = self.first_contact(sc)
+        index = self.start_index(sc, first)
+        if self.ok and self.last > 0:
+            sc.expected_contact = (first, touched)
         parts = [p.name for p in sc.wall.parts]
         rest = {name: sc.plant.data.geom_xpos[p.geom].copy() for name, p in zip(parts, sc.wall.parts, strict=True)}
         tail = self.tail_step(sc, self.checkpoints[index].step if index > 0 else 0)

@@ -11,9 +11,9 @@ wall time. The figure for the shared pass against all the full pass's steps is a
 beats simulating every step at MuJoCo's own speed. And the ceiling of the speed-up under the same-table rule:
 a run simulates every step from its first contact to its end (its state is its own from the contact on:
 measured, it never returns to the free motion's, bit for bit, nor repeats itself), so with those steps
-the full pass's steps over them bound what sharing can gain, even at no cost per run. ``groups`` takes that many of the sweep's groups
-of shared free motion, drawn at random with a fixed seed (each with all its runs): a representative subset of a
-sweep too long to time twice.
+the full pass's steps over them bound what sharing can gain, even at no cost per run. ``groups`` takes that
+many of the sweep's groups of shared free motion, drawn at random with a fixed seed (each with all its runs):
+a representative subset of a sweep too long to time twice.
 """
 
 from __future__ import annotations
