@@ -134,6 +134,35 @@ def test_penetration_beyond_twice_the_depth_at_the_transient_limit():
     assert out["invalid_reasons"] == ["penetration: 7.5 mm into hand (hand), deeper than 2 x F_T / k = 7.5 mm"]
 
 
+def test_a_softer_configured_tissue_does_not_loosen_the_depth_rule_and_a_stiffer_one_tightens_it():
+    """The depth bound uses the stiffer of the part's configured k and its region's Annex A k: a hand set 10x
+    softer (7.5 N/mm) still gets the hand's 7.5 mm (a body does not get softer with its model: the unit slip of a
+    stiffness typed in N/mm must not turn 88 mm into the hand into a measurement); one set 2x stiffer gets half."""
+    limit = 2 * 280.0 / 75e3
+    soft = _part(stiffness_N_per_m=7.5e3, max_penetration_m=1.001 * limit)
+    assert validity.check(_cfg(), _recording(), [soft], SPEED_OK)["invalid_reasons"] == [
+        "penetration: 7.5 mm into hand (hand), deeper than 2 x F_T / k = 7.5 mm"]
+    stiff = _part(stiffness_N_per_m=150e3, max_penetration_m=0.51 * limit)
+    assert validity.check(_cfg(), _recording(), [stiff], SPEED_OK)["invalid_reasons"] == [
+        "penetration: 3.8 mm into hand (hand), deeper than 2 x F_T / k = 3.7 mm"]
+    assert validity.check(_cfg(), _recording(), [_part(stiffness_N_per_m=150e3, max_penetration_m=0.49 * limit)],
+                          SPEED_OK)["valid"]
+
+
+def test_a_stiffness_typed_in_the_standards_n_per_mm_is_refused():
+    """wall.stiffness is in N/m; ISO/TS 15066 lists N/mm. A value 100x or more off the region's Annex A spring
+    constant is refused with both units named (the hand's 75 typed for 75 N/mm is 1000x too soft)."""
+    from vphri_mj.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"wall.stiffness: 75 N/m is 1000x below the hand's ISO/TS 15066 Annex A "
+                                          r"spring constant, 75000 N/m \(75 N/mm\).*allowed: 750 to 7.5e\+06 N/m"):
+        dataclasses.replace(vphri_mj.preset("paper-B").wall, body_region="hand", stiffness=75.0)
+    for ok in (750.0, 7.5e6, 4e6):
+        assert dataclasses.replace(vphri_mj.preset("paper-B").wall, body_region="hand", stiffness=ok).ks == ok
+    with pytest.raises(ConfigError, match="above the hand's"):
+        dataclasses.replace(vphri_mj.preset("paper-B").wall, body_region="hand", stiffness=7.6e6)
+
+
 def test_a_free_body_part_carried_too_far_but_a_clamped_one_is_never_checked():
     far = _part(max_displacement_m=0.3)
     assert validity.check(_cfg(), _recording(), [far], SPEED_OK)["invalid_reasons"] == [
@@ -202,3 +231,33 @@ def test_a_robot_without_rated_speeds_gets_no_verdict():
                                                             "rated_joint_speed_rad_s": None})
     assert not out["valid"] and out["invalid_reasons"][0].startswith("joint speed: the robot's rated joint speeds "
                                                                      "are unknown")
+
+
+def _detecting(detect_at: int, contact_at: int | None, reached_s: float, n: int = 1000) -> Recording:
+    """A recording with a detection at step `detect_at`, a contact from `contact_at` on (None: never) and the
+    interpolation time ending at `reached_s` (1 ms steps)."""
+    signals = [Signal("t", 1, "s"), Signal("qd", 2, "rad/s"), Signal("n_contacts", 1, "1"), Signal("saturated", 2, "1"),
+               Signal("detected", 1, "1"), Signal("t_interp", 1, "s")]
+    rec = Recording(signals, n, ("j1", "j2"))
+    rec.array[:] = 0.0
+    rec.length = n
+    rec.data["t"][:, 0] = np.arange(n) * 1e-3
+    rec.data["detected"][detect_at:] = 1
+    if contact_at is not None:
+        rec.data["n_contacts"][contact_at:] = 1
+    rec.data["t_interp"][:, 0] = np.minimum(np.arange(n) * 1e-3, reached_s)
+    return rec
+
+
+def test_a_detection_with_nothing_touched_that_stops_the_task_is_a_false_alarm():
+    """paper-B's T_f is 2 s: a detection at 0.058 s with no contact and the task held there is not a test of
+    the motion (no verdict); the same detection after a contact, or with the task reaching its end, is."""
+    cfg = _cfg()
+    assert cfg.trajectory.t_final == 2.0
+    out = validity.check(cfg, _detecting(58, None, 0.058), [], SPEED_OK)
+    assert out["invalid_reasons"] == ["false alarm: a collision was detected at 0.058 s with nothing touched, and "
+                                      "the task stopped at 0.058 s of its 2.000 s: the motion under test was not run"]
+    assert validity.check(cfg, _detecting(58, 400, 0.058), [], SPEED_OK)["invalid_reasons"][0].startswith("false")
+    assert validity.check(cfg, _detecting(58, 58, 0.058), [], SPEED_OK)["valid"]  # touched at that step
+    assert validity.check(cfg, _detecting(60, 50, 0.058), [], SPEED_OK)["valid"]  # a detection of a contact
+    assert validity.check(cfg, _detecting(58, None, 2.0, n=2100), [], SPEED_OK)["valid"]  # the task finished

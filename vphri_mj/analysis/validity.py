@@ -13,11 +13,16 @@ A run is invalid, and its ISO/TS 15066 verdict withheld ("no verdict"), when any
   ``saturated_share`` of the time in contact: the outcome then rests on the torque rating treated
   as a hard clip, not on the controller under test.
 - ``penetration``: the arm went deeper into a body part than ``compression_factor`` x F_T / k, F_T
-  the region's transient force limit and k its Annex A spring constant: F_T / k is how far the
+  the region's transient force limit and k its Annex A spring constant (or the part's configured one
+  where that is stiffer: the stricter depth; a softer configured spring does not make the body
+  softer, so it never loosens the rule, e.g. a figure typed in N/mm): F_T / k is how far the
   standard's own linear tissue model compresses at the limit (the hand: 3.7 mm), and far beyond it
   the model, calibrated at pain onset, says nothing (the tissue is compressed onto bone). The
   spring force there is k x > compression_factor x F_T: such a run is far over the limit anyway, so
   the rule never withholds a "within" verdict.
+- ``false alarm``: the collision detection fired before anything was touched, and the task never reached
+  its end (the freeze held it): the run's "no contact" would be the verdict of a motion it never ran
+  (seen: paper-B at T_f = 0.3 s detects at 0.058 s in free motion and stands still for the rest).
 - ``part travel``: a transient (free) body part was carried further than ``part_travel_m`` from
   where it stood: the standard's transient model is a free mass that recoils in the impact; a body
   part pushed that far is a person being dragged (its joints at the end of their range).
@@ -65,9 +70,14 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
             reasons.append(f"torque saturation: a joint torque at its motor limit for {100 * share:.0f} % of the "
                            f"contact, over the {100 * v.saturated_share:.0f} % allowed "
                            f"({', '.join(rec.joint_names[j] for j in held)})")
+    false_alarm = _false_alarm(cfg, rec)
+    if false_alarm:
+        reasons.append(false_alarm)
     for p in parts:
         r = iso.region(p["body_region"])
-        depth_limit = v.compression_factor * r.transient_N / p["stiffness_N_per_m"]
+        # the stiffer of the configured k and the region's own: a softer spring (or one typed in N/mm) lets the
+        # arm sink deeper at the same force, and the body does not become softer with it
+        depth_limit = v.compression_factor * r.transient_N / max(p["stiffness_N_per_m"], r.stiffness_N_per_m)
         if p["max_penetration_m"] > depth_limit:
             reasons.append(f"penetration: {1000 * p['max_penetration_m']:.1f} mm into {p['name']} ({r.name}), deeper "
                            f"than {v.compression_factor:g} x F_T / k = {1000 * depth_limit:.1f} mm")
@@ -75,3 +85,20 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
             reasons.append(f"part travel: {p['name']} ({r.name}, transient) carried {p['max_displacement_m']:.2f} m, "
                            f"further than {v.part_travel_m:g} m")
     return {"valid": not reasons, "invalid_reasons": reasons}
+
+
+def _false_alarm(cfg, rec) -> str | None:
+    """The reason of a run whose collision detection fired before anything was touched and whose task then
+    never reached its end (the freeze held it): its verdict, "no contact", would be that of a motion it never ran."""
+    if "detected" not in rec or cfg.trajectory is None or rec.length == 0:
+        return None
+    detected = np.flatnonzero(rec["detected"] > 0)
+    if detected.size == 0:
+        return None
+    k = int(detected[0])
+    touched = np.flatnonzero(rec["n_contacts"] > 0)
+    reached = float(rec["t_interp"][-1])
+    if (touched.size and touched[0] <= k) or reached >= cfg.trajectory.t_final - 0.5 * cfg.timestep:
+        return None
+    return (f"false alarm: a collision was detected at {float(rec['t'][k]):.3f} s with nothing touched, and the task "
+            f"stopped at {reached:.3f} s of its {cfg.trajectory.t_final:.3f} s: the motion under test was not run")

@@ -27,6 +27,23 @@ KINDS = ("body", "device")
 PAD_SHORE_A = (10.0, 30.0, 70.0)
 
 
+#: How far a body part's tissue stiffness may be from its region's Annex A value, either way [1]: a factor of
+#: 100 admits every spring a study of tissue or padding has used here (the stiffness-damping sweep's 10-75 N/mm
+#: on one region, a 4e6 N/m stiff-contact check: 53x), and refuses the unit slip of typing the standard's
+#: N/mm figure into this N/m key (1000x too soft: the arm then sinks 88 mm into a hand "within the limits").
+STIFFNESS_BAND = 100.0
+
+
+def _plausible_stiffness(key: str, value: float, body_region: str) -> None:
+    k = REGIONS[body_region].stiffness_N_per_m
+    if not k / STIFFNESS_BAND <= value <= k * STIFFNESS_BAND:
+        raise ConfigError(f"{key}: {value:g} N/m is {max(value / k, k / value):.0f}x "
+                          f"{'below' if value < k else 'above'} the {body_region}'s ISO/TS 15066 Annex A spring "
+                          f"constant, {k:g} N/m ({k / 1000:g} N/mm); the key is in N/m (the standard lists N/mm: "
+                          f"{value:g} N/mm would be {1000 * value:g} N/m); allowed: {k / STIFFNESS_BAND:g} to "
+                          f"{k * STIFFNESS_BAND:g} N/m, within {STIFFNESS_BAND:g}x of the region's value")
+
+
 @dataclass(frozen=True)
 class WallConfig:
     """A body part: a box, its pose, its ISO/TS 15066 region, how it is held, and its tissue's contact law
@@ -60,6 +77,7 @@ class WallConfig:
         _choice(f"{where}.body_region", self.body_region, tuple(REGIONS))
         if self.stiffness is not None:
             object.__setattr__(self, "stiffness", _num(f"{where}.stiffness", self.stiffness, lo=0.0, lo_open=True))
+            _plausible_stiffness(f"{where}.stiffness", self.stiffness, self.body_region)
         object.__setattr__(self, "damping", _num(f"{where}.damping", self.damping, lo=0.0))
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"{where}.enabled: expected true or false, got {self.enabled!r}")
