@@ -319,3 +319,18 @@ def test_a_pushed_hand_is_clamped_by_the_chest_behind_it(case):
     assert chest[last].mean() > 0.8 * p_arm[last].mean()
     alone = vphri_mj.simulate(dataclasses.replace(cfg, bodies=()))
     assert ((alone["wall_position"] - alone["wall_position"][0]) @ push).max() > gap + 0.05
+
+def test_a_free_mass_on_a_clamped_part_is_said_to_have_no_effect(caplog):
+    """human_mass is the free mass of a transient part; on a clamped one it changes nothing, and the run says so
+    (a warning, which a sweep counts per message) instead of ignoring it."""
+    import logging
+
+    with caplog.at_level(logging.WARNING, logger="vphri_mj"):
+        vphri_mj.Scenario(hand_scenario("A", "clamped", human_mass=0.6))
+    assert [r.getMessage() for r in caplog.records] == [
+        'wall.human_mass = 0.6 kg has no effect: the part is clamped (mount = "clamped"); it is the free mass of a '
+        'transient part (mount = "transient")']
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="vphri_mj"):
+        vphri_mj.Scenario(hand_scenario("A", "transient", human_mass=0.6))
+    assert caplog.records == []

@@ -80,3 +80,21 @@ def test_custom_stiffness_law_from_python():
     np.testing.assert_allclose(k, 40.0 / (1.0 + (result["deflection"] / 0.2) ** 2), rtol=1e-5)
     with pytest.raises(ConfigError, match="cannot be written to TOML"):
         scenario_to_toml(cfg)
+
+
+def test_a_bad_set_value_is_named_as_the_users_set_not_the_presets_file(tmp_path):
+    """An error in a --set value names the --set (and what it was applied to), not the preset's file inside the
+    package; an error in the file itself still names the file."""
+    from vphri_mj.scenario.toml import load_scenario
+
+    with pytest.raises(ConfigError) as exc:
+        load_scenario("paper-B", {"wall.damping": -5.0})
+    assert str(exc.value) == "--set wall.damping=-5.0 (on the preset paper-B): must be >= 0.0, got -5.0"
+    bad = tmp_path / "mine.toml"
+    bad.write_text('case = "A"\n[trajectory]\nq0 = [0, 0, 0, 0, 0, 0]\nqf = [0, 0, 0, 0, 0, 0]\n[wall]\ndamping = -1\n')
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(bad)
+    assert str(exc.value) == f"{bad}: wall.damping: must be >= 0.0, got -1.0"
+    with pytest.raises(ConfigError) as exc:
+        load_scenario(bad, {"wall.damping": -2.0})
+    assert str(exc.value) == f"--set wall.damping=-2.0 (on {bad}): must be >= 0.0, got -2.0"

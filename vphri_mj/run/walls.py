@@ -5,6 +5,7 @@ MuJoCo's native contact with its sensor) needs per step. sim/contact.py's docstr
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import NamedTuple
 
@@ -21,6 +22,8 @@ from ..sim.contact import DISTMAX, Params, State, new_state
 from ..sim.naming import object_id
 from ..sim.series import SUBSTEP_OMEGA_H
 from .scene import part_dofs, place, place_all
+
+log = logging.getLogger(__name__)
 
 
 def moves(model: mujoco.MjModel, body: int) -> bool:
@@ -105,6 +108,10 @@ class WallSetup:
             self.cfg = parts
         self.parts = [Part(name, part, geoms[name], int(model.geom_bodyid[geoms[name]]), part_dofs(model, name))
                       for name, part in chosen]
+        for p in self.parts:  # a key that changes nothing is said, not silently ignored
+            if p.cfg.human_mass is not None and not p.cfg.transient:
+                log.warning('%s.human_mass = %g kg has no effect: the part is clamped (mount = "clamped"); it is the '
+                            'free mass of a transient part (mount = "transient")', p.cfg._where(), p.cfg.human_mass)
         self.geom = geoms.get(WALL_NAME, self.parts[0].geom if self.parts else -1)
         mujoco.mj_kinematics(model, data)
         self.arm_geoms = np.array(arm_collision_geoms(model, -1, tuple(geoms.values())), dtype=np.int64)

@@ -172,7 +172,12 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
         _resolve_model(doc, path.resolve().parent)
         return scenario_from_dict(doc)
     except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        message = str(exc)
+        key, _, rest = message.partition(": ")
+        if overrides and key in overrides:  # the user's --set, not the file: name it so
+            where = f"the preset {path.stem}" if path.resolve().parent == PRESET_DIR.resolve() else str(path)
+            raise ConfigError(f"--set {key}={overrides[key]!r} (on {where}): {rest}") from None
+        raise ConfigError(f"{path}: {message}") from None
 
 
 def _set_body(doc: dict[str, Any], key: str, value: Any) -> None:
