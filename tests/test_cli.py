@@ -210,3 +210,15 @@ def test_a_closed_pipe_is_not_an_error():
     proc.stdout.close()
     err = proc.stderr.read()
     assert proc.wait(timeout=120) == 0 and "Traceback" not in err, err
+
+
+def test_run_prints_what_a_part_untouched_by_the_arm_is_not_judged_on_and_the_closed_forms_speed(tmp_path, capsys):
+    """paper-A-hand-chest: the hand is pushed into the clamped chest; only the arm's contacts are judged, so the
+    chest's line says a load passed on by another part is not; the closed form names the normal speed it used."""
+    assert cli.main(["run", "paper-A-hand-chest", "--out", str(tmp_path / "hc")]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "hc" / "summary.json").read_text())
+    hand = next(p for p in summary["body_parts"] if p["name"] == "wall")
+    assert f"at the first touch's normal speed {1000 * hand['approach_speed_m_s']:.4g} mm/s" in out
+    assert ("body part 'chest' (chest, clamped): no contact with the arm (a load another body part passes on to it "
+            "is not judged)") in out

@@ -87,12 +87,15 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
         if not p["episodes"] and len(parts) == 1:
             continue
         within = {True: "within", False: "OVER", None: "no verdict"}[p["within_limits"]]
-        if not p["episodes"]:
-            print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): no contact")
+        if not p["episodes"]:  # only the arm's contacts are judged, not a load another part passes on
+            print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): no contact with the arm (a load "
+                  "another body part passes on to it is not judged)")
             continue
+        speed = p.get("approach_speed_m_s")
+        at = "" if speed is None else f" at the first touch's normal speed {1000 * speed:.4g} mm/s"
         print(f"  body part {p['name']!r} ({p['body_region']}, {p['mount']}): {len(p['episodes'])} contact(s), "
               f"impact peak {_fmt_value(p['impact_peak_force_N'])} N (closed form "
-              f"{_fmt_value(p['closed_form_peak_N'])} N), peak {_fmt_value(p['peak_contact_force_N'])} N, final "
+              f"{_fmt_value(p['closed_form_peak_N'])} N{at}), peak {_fmt_value(p['peak_contact_force_N'])} N, final "
               f"{_fmt_value(p['final_contact_force_N'])} N: {within}")
         for i, e in enumerate(p["episodes"]):
             judged = "" if e["within"] is None else "within" if e["within"] else "OVER"
