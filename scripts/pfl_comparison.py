@@ -66,7 +66,8 @@ def safe_speed(item: tuple[str, str, str, str]) -> dict:
     reported is then a bound capped by it (``invalid`` names its reason)."""
     base, case, region, mount = item
     r = iso.region(region)
-    limit = r.transient_N if mount == "transient" else r.quasi_static_N
+    # a free skull or face may not be touched at all (iso.forbidden): its limit is 0 N
+    limit = iso.transient_limit_N(region, mount) if mount == "transient" else r.quasi_static_N
     within, within_part, invalid = None, None, ""
     for t_final in GRID:
         f, part, why = peak(base, case, region, mount, t_final)

@@ -53,7 +53,8 @@ def test_region_values_are_the_standards(name):
 def test_verdict_uses_the_regions_limits(name):
     force, _, _, transient = ANNEX_A[name]
     limit = 2 * force if transient else force
-    inside, outside = iso.verdict(limit, force, name), iso.verdict(1.01 * limit, 1.01 * force, name)
+    inside, outside = (iso.verdict(limit, force, name, mount="clamped"),
+                       iso.verdict(1.01 * limit, 1.01 * force, name, mount="clamped"))
     assert inside["iso_transient_limit_N"] == limit and inside["iso_quasi_static_limit_N"] == force
     assert inside["peak_within_transient_limit"] and inside["final_within_quasi_static_limit"]
     assert not outside["peak_within_transient_limit"] and not outside["final_within_quasi_static_limit"]

@@ -94,14 +94,16 @@ def test_flat_contact_by_hand():
     # p = 100 / 0.5 = 200 N/cm^2, over the hand's quasi-static 190 N/cm^2 while 100 N is within 140 N.
     c = P.contact_pressure(Flat(0.5), 100.0, "hand")
     assert (c.model, c.area_cm2, c.peak_pressure_N_per_cm2) == ("flat", 0.5, pytest.approx(200.0, rel=1e-12))
-    r = P.ratios("hand", quasi_static_force_N=100.0, quasi_static_pressure_N_per_cm2=c.peak_pressure_N_per_cm2)
+    r = P.ratios("hand", quasi_static_force_N=100.0, quasi_static_pressure_N_per_cm2=c.peak_pressure_N_per_cm2,
+                 mount="transient")
     assert r == pytest.approx({"force quasi-static": 100 / 140, "pressure quasi-static": 200 / 190})
     assert P.governing_limit(r) == "pressure quasi-static"
     # A 10 cm^2 face: A = the region's 0.7368 cm^2, p = 140 / 0.7368 = 190 N/cm^2 at 140 N: the
     # pressure ratio equals the force ratio, and the tie goes to the force.
     big = P.contact_pressure(Flat(10.0), 140.0, "hand")
     assert big.area_cm2 == pytest.approx(0.7368, rel=1e-4) and big.peak_pressure_N_per_cm2 == pytest.approx(190.0)
-    tie = P.ratios("hand", transient_force_N=140.0, transient_pressure_N_per_cm2=big.peak_pressure_N_per_cm2)
+    tie = P.ratios("hand", transient_force_N=140.0, transient_pressure_N_per_cm2=big.peak_pressure_N_per_cm2,
+                   mount="transient")
     assert tie["force transient"] == pytest.approx(tie["pressure transient"], rel=1e-12)
     assert P.governing_limit(tie) == "force transient"
 
@@ -207,14 +209,18 @@ def test_pressure_speed_by_hand():
 def test_governing_limit():
     assert P.governing_limit({}) is None
     r = P.ratios("chest", transient_force_N=100.0, transient_pressure_N_per_cm2=200.0, quasi_static_force_N=130.0,
-                 quasi_static_pressure_N_per_cm2=50.0)
+                 quasi_static_pressure_N_per_cm2=50.0, mount="transient")
     # 100/280, 200/240, 130/140, 50/120: the quasi-static force's 0.929 is the largest
     assert r == pytest.approx({"force transient": 100 / 280, "pressure transient": 200 / 240,
                                "force quasi-static": 130 / 140, "pressure quasi-static": 50 / 120})
     assert P.governing_limit(r) == "force quasi-static"
-    only = P.ratios("skull", transient_force_N=10.0, transient_pressure_N_per_cm2=100.0)
+    only = P.ratios("skull", transient_force_N=10.0, transient_pressure_N_per_cm2=100.0, mount="clamped")
     assert set(only) == {"force transient", "pressure transient"}  # no quasi-static phase
     assert P.governing_limit(only) == "pressure transient"  # 100/110 against 10/130
+    # the same contact with a free skull: no transient contact permitted, 1 + the clamped skull's 100/110
+    free = P.ratios("skull", transient_force_N=10.0, transient_pressure_N_per_cm2=100.0, mount="transient")
+    assert free == {"no transient contact": pytest.approx(1.0 + 100.0 / 110.0, rel=1e-12)}
+    assert P.governing_limit(free) == "no transient contact"
 
 
 def test_no_force_no_area():

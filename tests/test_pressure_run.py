@@ -122,7 +122,7 @@ def _record(force_first, force_after, pressure_first, pressure_after, seconds):
 ])
 def test_governing_limit_of_each_outcome(record, limit, within, ratio):
     t, f, depth, p = _record(*record)
-    eps = episodes.episodes(t, f, depth, "hand", DT, p)
+    eps = episodes.episodes(t, f, depth, "hand", DT, p, mount="transient")
     assert len(eps) == 1
     e = eps[0]
     assert e["governing_limit"] == limit
@@ -134,14 +134,15 @@ def test_governing_limit_of_each_outcome(record, limit, within, ratio):
     else:
         assert "N/cm^2" not in text
     # without pressure the same record is judged on force alone (as before issue 22)
-    force_only = episodes.episodes(t, f, depth, "hand", DT)[0]
+    force_only = episodes.episodes(t, f, depth, "hand", DT, mount="transient")[0]
     assert force_only["governing_limit"].startswith("force") and "peak_pressure_N_per_cm2" not in force_only
 
 
 def test_a_tie_goes_to_force():
     # 190 N/cm^2 on a flat face at the region's area is the same ratio as 140 N: force governs
     t, f, depth, p = _record(100.0, 140.0, 50.0, 140.0 / (140.0 / 190.0), 1.0)
-    assert episodes.episodes(t, f, depth, "hand", DT, p)[0]["governing_limit"] == "force quasi-static"
+    (e,) = episodes.episodes(t, f, depth, "hand", DT, p, mount="transient")
+    assert e["governing_limit"] == "force quasi-static"
 
 
 # --- [[surface]] in the scenario file ---------------------------------------------------------

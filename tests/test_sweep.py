@@ -89,11 +89,11 @@ def test_sweep_files_are_checked():
 def test_iso_verdicts_at_and_around_the_limits():
     hand = iso.region("hand")
     assert hand.quasi_static_N == 140 and hand.transient_N == 280 and hand.stiffness_N_per_m == 75000
-    at = iso.verdict(280.0, 140.0, "hand")
+    at = iso.verdict(280.0, 140.0, "hand", mount="transient")
     assert at["peak_within_transient_limit"] and at["final_within_quasi_static_limit"]
-    over = iso.verdict(280.0 + 1e-9, 140.0 + 1e-9, "hand")
+    over = iso.verdict(280.0 + 1e-9, 140.0 + 1e-9, "hand", mount="transient")
     assert not over["peak_within_transient_limit"] and not over["final_within_quasi_static_limit"]
-    face = iso.verdict(100.0, 10.0, "face")  # no transient contact allowed: the limit stays 65 N
+    face = iso.verdict(100.0, 10.0, "face", mount="clamped")  # clamped: no 2x, the limit stays 65 N
     assert face["iso_transient_limit_N"] == 65 and not face["peak_within_transient_limit"]
     # PFL speed by hand for the hand: mu = 1 / (1/0.6 + 1/4.315), v = 280 / sqrt(mu 75000).
     mu = 1.0 / (1.0 / 0.6 + 1.0 / (8.63 / 2))

@@ -179,22 +179,26 @@ def body_parts(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray,
         else:
             entry.update({"impact_peak_force_N": None, "approach_speed_m_s": None, "robot_effective_mass_kg": None,
                           "reduced_mass_kg": None, "closed_form_peak_N": None})
-        entry.update(iso.verdict(entry["peak_contact_force_N"], entry["final_contact_force_N"], part.body_region))
+        entry.update(iso.verdict(entry["peak_contact_force_N"], entry["final_contact_force_N"], part.body_region,
+                                 mount=part.mount))
         press = None if pressure is None else pressure[name]
         peak_p = None if press is None else press.peak_pressure_N_per_cm2
-        eps = episodes.episodes(t, force, rec[f"{name}_penetration"], part.body_region, dt, peak_p) if dt > 0 else []
+        eps = episodes.episodes(t, force, rec[f"{name}_penetration"], part.body_region, dt, peak_p,
+                                mount=part.mount) if dt > 0 else []
         entry["episodes"] = eps
         entry["governing_episode"] = episodes.governing(eps)
         entry["limit_ratio"] = max((e["ratio"] for e in eps), default=0.0)
         # every contact within its limit, and the final force within the quasi-static one (a contact still
-        # on at the end of the run may be a quasi-static one that the run cut short: judged as one)
+        # on at the end of the run may be a quasi-static one that the run cut short: judged as one); a free
+        # skull or face touched at all is over (iso.forbidden: each of its episodes is not within)
         entry["within_limits"] = all(e["within"] for e in eps) and entry["final_within_quasi_static_limit"]
         if part.device:
             entry.update(device_reading(part, rec[f"{name}_device_force"]))
             if entry["device_peak_force_N"] > 0:
                 entry["device_peak_force_time_s"] = float(t[int(np.argmax(rec[f"{name}_device_force"]))])
         if press is not None:
-            entry.update(_pressure_keys(part.body_region, press, peak_p[-n_final:].mean() if peak_p.size else 0.0))
+            entry.update(_pressure_keys(part.body_region, part.mount, press,
+                                        peak_p[-n_final:].mean() if peak_p.size else 0.0))
             entry["within_limits"] = entry["within_limits"] and entry["final_within_quasi_static_pressure_limit"]
             g = entry["governing_episode"]
             entry["governing_limit"] = None if g is None else eps[g]["governing_limit"]
@@ -202,11 +206,13 @@ def body_parts(model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray,
     return out
 
 
-def _pressure_keys(region: str, press, final: float) -> dict:
-    """A body part's pressure keys: at its highest peak pressure (area, model, surface), its limits, and
-    the final pressure (the mean over the final window, as the final force) against the quasi-static limit."""
+def _pressure_keys(region: str, mount: str, press, final: float) -> dict:
+    """A body part's pressure keys: at its highest peak pressure (area, model, surface), its limits (the
+    transient one by mount: 0 for a free skull or face, human.pressure.transient_pressure_limit), and the
+    final pressure (the mean over the final window, as the final force) against the quasi-static limit."""
     lim = human_pressure.pressure_limits(region)
-    return {**press.at_peak(), "pressure_limit_transient_N_per_cm2": lim.transient_N_per_cm2,
+    return {**press.at_peak(),
+            "pressure_limit_transient_N_per_cm2": human_pressure.transient_pressure_limit(region, mount),
             "pressure_limit_quasi_static_N_per_cm2": lim.quasi_static_N_per_cm2,
             "pressure_limit_location": lim.location,
             "final_pressure_N_per_cm2": float(final),

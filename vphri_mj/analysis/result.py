@@ -173,9 +173,11 @@ class Result:
         # The ISO/TS 15066 verdict: of the one body part, or of the worst of several (named).
         bad = worst(self.parts)  # one part's own record is the aggregate's (tests/test_bodies.py)
         if bad is None:
-            out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], cfg.wall.body_region))
+            out.update(iso.verdict(out["peak_contact_force_N"], out["final_contact_force_N"], cfg.wall.body_region,
+                                   mount=cfg.wall.mount))
         else:
-            out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"]))
+            out.update(iso.verdict(bad["peak_contact_force_N"], bad["final_contact_force_N"], bad["body_region"],
+                                   mount=bad["mount"]))
         out["worst_body_part"] = bad["name"] if bad else None
         out["body_parts"] = copy.deepcopy(self.parts)  # withhold() may change them: the Result's stay as made
         for entry in out["body_parts"] if cfg.covers else ():  # the two-body closed form with the cover in series

@@ -100,6 +100,8 @@ def print_run_summary(cfg, s: dict, out: Path, files: str) -> None:
                   f"{e['peak_force_N']:.4g} N against {e['limit_N']:.4g} N"
                   + (f" (first 0.5 s: {e['transient_peak_N']:.4g} N against {e['transient_limit_N']:.4g} N)"
                      if e["kind"] == "quasi-static" else "") + (f": {judged}" if judged else ""))
+            if e.get("contact_permitted") is False:  # a free skull or face (human.iso.forbidden)
+                print(f"      {e['reason']}")
             if "peak_pressure_N_per_cm2" in e:
                 first = (f" (first 0.5 s: {e['transient_peak_pressure_N_per_cm2']:.4g} N/cm^2 against "
                          f"{e['transient_pressure_limit_N_per_cm2']:.4g} N/cm^2)"

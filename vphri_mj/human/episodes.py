@@ -12,6 +12,12 @@ against the transient limit); a longer one is "quasi-static" (its force after 0.
 quasi-static limit, and its first 0.5 s against the transient limit as well). The same rule holds
 for both mounts: a clamped part's impact is a transient phase too (what a clamped measuring device
 reports, ISO/PAS 5672), and a free part pressed for longer than 0.5 s is pinned in effect.
+Except for the regions without transient contact (skull, face; iso.forbidden): held free
+(``mount = "transient"``: not clamped, it can recoil, the standard's definition of a transient contact)
+they may not be touched at all, so every episode is over the limit whatever its force (``governing_limit``
+"no transient contact", ``contact_permitted`` False and its ``reason``, ``transient_limit_N`` 0 N, ``ratio``
+iso.forbidden_ratio); clamped, every phase is judged against the quasi-static limits (a clamped contact is
+quasi-static: no 2x allowance).
 Given the part's peak pressure per step (analysis.pressure), each phase is judged on its pressure too,
 against the same phase's pressure limit (human.pressure), and the episode names the limit that
 governs it (``governing_limit``).
@@ -43,16 +49,18 @@ def spans(inside: np.ndarray, bridge_steps: int) -> list[tuple[int, int]]:
 
 
 def episodes(t: np.ndarray, force: np.ndarray, depth: np.ndarray, body_region: str, dt: float,
-             peak_pressure: np.ndarray | None = None) -> list[dict]:
-    """The contact episodes of one body part: its recorded force norm [N] and depth [m] over time t [s],
-    and its peak pressure [N/cm^2] per step (analysis.pressure; None: judged on force alone).
+             peak_pressure: np.ndarray | None = None, *, mount: str) -> list[dict]:
+    """The contact episodes of one body part held as `mount`: its recorded force norm [N] and depth [m] over
+    time t [s], and its peak pressure [N/cm^2] per step (analysis.pressure; None: judged on force alone).
 
     Each episode's phases are judged on force and pressure (pressure.ratios: the transient phase's
     peaks against the transient limits, the quasi-static phase's against the quasi-static ones);
     ``within``: every ratio <= 1; ``ratio``: the largest; ``governing_limit``: its name (pressure.GOVERNING,
-    a tie going to force)."""
+    a tie going to force); a forbidden contact (module docstring) is never within."""
     r = iso.region(body_region)
     lim = pressure.pressure_limits(body_region)
+    banned = iso.forbidden(body_region, mount)
+    transient_limit = iso.transient_limit_N(body_region, mount)
     out = []
     n_transient = int(round(TRANSIENT_S / dt))
     for a, b in spans(depth > 0, max(1, int(round(BRIDGE_S / dt)))):
@@ -62,7 +70,9 @@ def episodes(t: np.ndarray, force: np.ndarray, depth: np.ndarray, body_region: s
         entry = {"start_s": float(t[a]), "end_s": float(t[b - 1] + dt), "duration_s": (b - a) * dt,
                  "transient_peak_N": transient_peak,
                  "transient_peak_time_s": float(t[a + int(np.argmax(f[:k_t]))]),
-                 "transient_limit_N": r.transient_N}
+                 "transient_limit_N": transient_limit, "contact_permitted": not banned}
+        if banned:
+            entry["reason"] = iso.forbidden_reason(body_region)
         p = None if peak_pressure is None else peak_pressure[a:b]
         p_t = None if p is None else float(p[:k_t].max())
         p_qs = None
@@ -74,18 +84,17 @@ def episodes(t: np.ndarray, force: np.ndarray, depth: np.ndarray, body_region: s
             p_qs = None if p is None else float(p[n_transient:].max())
         else:
             entry.update(kind="transient", peak_force_N=transient_peak, peak_time_s=entry["transient_peak_time_s"],
-                         limit_N=r.transient_N)
+                         limit_N=transient_limit)
         by_limit = pressure.ratios(body_region, transient_force_N=transient_peak, transient_pressure_N_per_cm2=p_t,
                                    quasi_static_force_N=entry["peak_force_N"] if b - a > n_transient else None,
-                                   quasi_static_pressure_N_per_cm2=p_qs)
-        entry["transient_within"] = bool(all(v <= 1.0 for k, v in by_limit.items() if k.endswith("transient")))
+                                   quasi_static_pressure_N_per_cm2=p_qs, mount=mount)
+        entry["transient_within"] = not banned and all(v <= 1.0 for k, v in by_limit.items() if k.endswith("transient"))
         if p is not None:
-            entry.update(transient_peak_pressure_N_per_cm2=p_t,
-                         transient_pressure_limit_N_per_cm2=lim.transient_N_per_cm2,
+            p_lim = pressure.transient_pressure_limit(body_region, mount)
+            entry.update(transient_peak_pressure_N_per_cm2=p_t, transient_pressure_limit_N_per_cm2=p_lim,
                          peak_pressure_N_per_cm2=p_qs if p_qs is not None else p_t,
-                         pressure_limit_N_per_cm2=lim.quasi_static_N_per_cm2 if p_qs is not None
-                         else lim.transient_N_per_cm2)
-        entry["within"] = bool(all(v <= 1.0 for v in by_limit.values()))
+                         pressure_limit_N_per_cm2=lim.quasi_static_N_per_cm2 if p_qs is not None else p_lim)
+        entry["within"] = not banned and all(v <= 1.0 for v in by_limit.values())
         entry["ratio"] = max(by_limit.values())
         entry["ratios"] = by_limit
         entry["governing_limit"] = pressure.governing_limit(by_limit)
@@ -111,6 +120,10 @@ def describe(part: str, eps: list[dict], i: int) -> str:
     380 N/cm^2 (pressure transient limit, peak force 60 N)"."""
     e = eps[i]
     limit = e.get("governing_limit") or "force transient"
+    if limit == pressure.FORBIDDEN:  # a free skull or face, touched at all
+        first = ", its first 0.5 s" if e["kind"] == "quasi-static" else ""
+        return (f"{part}: {_ordinal(i + 1)} contact at {e['start_s']:.2f} s, {e['kind']}{first}, peak "
+                f"{e['transient_peak_N']:.0f} N: {e['reason']}")
     phase = limit.split(" ", 1)[1]
     what = "quasi-static, its first 0.5 s" if e["kind"] == "quasi-static" and phase == "transient" else e["kind"]
     head = f"{part}: {_ordinal(i + 1)} contact at {e['start_s']:.2f} s, {what}, "

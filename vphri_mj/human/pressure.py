@@ -10,8 +10,10 @@ part stands for the whole region and we do not know where on it the robot lands,
 tolerant location governs (a limit set too high would call an unsafe contact safe; one set too low
 only calls a safe one unsafe). ``PRESSURE_LIMITS[r].location`` names the location each number comes
 from. Transient contact: twice the quasi-static pressure, as for the force; no transient contact
-for skull and face, whose transient limit is then the quasi-static one (iso.BodyRegion.transient_N
-does the same for force).
+for skull and face: a clamped one is judged against the quasi-static pressure in every phase
+(``transient_N_per_cm2`` is then the quasi-static value, as iso.BodyRegion.transient_N for force), and a
+free one may not be touched at all (iso.forbidden: ``ratios`` gives it the limit "no transient contact",
+``pressure_speed`` 0 m/s).
 
 **Contact models** (``contact_pressure``; the name goes into the summary):
 
@@ -62,7 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .iso import REGIONS, pfl_speed, region
+from .iso import REGIONS, forbidden, forbidden_ratio, pfl_speed, region
 from .surfaces import Cylinder, Edge, Flat, Sphere, Surface
 
 
@@ -279,25 +281,44 @@ def pressure_speed(name: str, surface: Surface, robot_mass_kg: float, payload_kg
                    body_area_cm2: float | None = None) -> float:
     """The pressure speed [m/s]: v_P = F_p / sqrt(mu k), F_p = force_at_pressure_limit (p_T A for a
     flat face: the standard's v_P = p_T A / sqrt(mu k)). Computed from iso.pfl_speed's force speed
-    v_F = F_T / sqrt(mu k) (the same mu and k) as v_F F_p / F_T."""
+    v_F = F_T / sqrt(mu k) (the same mu and k) as v_F F_p / F_T. A transient contact with a region that
+    permits none (skull, face; iso.pfl_speed): 0 m/s."""
     r = region(name)
+    if transient and not r.transient_allowed:
+        return pfl_speed(name, robot_mass_kg, payload_kg, transient=True)  # 0 m/s (and its mass checks)
     limit = r.transient_N if transient else r.quasi_static_N
     v_force = pfl_speed(name, robot_mass_kg, payload_kg, transient=transient)
     return v_force * force_at_pressure_limit(surface, name, transient, max_length_mm, body_area_cm2) / limit
 
 
+#: The limit of a contact ISO/TS 15066 does not permit at all (iso.forbidden: a free skull or face).
+FORBIDDEN = "no transient contact"
 #: governing_limit's values, in the order that breaks a tie (force first: with the flat rule's region
 #: area a large face's pressure ratio equals its force ratio, and the force limit is the one measured).
-GOVERNING = ("force transient", "force quasi-static", "pressure transient", "pressure quasi-static")
+GOVERNING = (FORBIDDEN, "force transient", "force quasi-static", "pressure transient", "pressure quasi-static")
+
+
+def transient_pressure_limit(name: str, mount: str) -> float:
+    """The transient phase's pressure limit [N/cm^2] of a part of region `name` held as `mount`: 0 where no
+    contact is permitted (iso.forbidden), else PressureLimits.transient_N_per_cm2."""
+    return 0.0 if forbidden(name, mount) else pressure_limits(name).transient_N_per_cm2
 
 
 def ratios(name: str, transient_force_N: float | None = None, transient_pressure_N_per_cm2: float | None = None,
-           quasi_static_force_N: float | None = None, quasi_static_pressure_N_per_cm2: float | None = None
-           ) -> dict[str, float]:
+           quasi_static_force_N: float | None = None, quasi_static_pressure_N_per_cm2: float | None = None, *,
+           mount: str) -> dict[str, float]:
     """Each given peak over its limit, keyed by GOVERNING's names: the transient phase's peaks
     against the transient limits, the quasi-static phase's against the quasi-static ones (a phase
-    that did not happen is None and left out)."""
+    that did not happen is None and left out). A part that may not be touched (iso.forbidden: a free
+    skull or face) has no transient limits but FORBIDDEN, iso.forbidden_ratio of its peaks against the
+    quasi-static limits (its transient phase's too: the limits of the same part clamped), so above every
+    other ratio and above 1."""
     r, lim = region(name), pressure_limits(name)
+    if forbidden(name, mount):
+        clamped = ratios(name, transient_force_N, transient_pressure_N_per_cm2, quasi_static_force_N,
+                         quasi_static_pressure_N_per_cm2, mount="clamped")
+        kept = {k: v for k, v in clamped.items() if not k.endswith(" transient")}
+        return {FORBIDDEN: forbidden_ratio(max(clamped.values(), default=0.0)), **kept}
     pairs = {"force transient": (transient_force_N, r.transient_N),
              "force quasi-static": (quasi_static_force_N, r.quasi_static_N),
              "pressure transient": (transient_pressure_N_per_cm2, lim.transient_N_per_cm2),

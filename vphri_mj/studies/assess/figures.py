@@ -22,7 +22,8 @@ INVALID, ABSENT = "0.55", "white"
 
 def margin_of(entry: dict) -> float | None:
     """A body part's margin at the recommended speeds: 1 - its worst episode's ratio to the governing limit
-    (1 without contact), None where its run is invalid."""
+    (1 without contact; below 0 for any contact with a free skull or face, whose ratio is iso.forbidden_ratio),
+    None where its run is invalid."""
     if not entry.get("valid", True):
         return None
     ep = entry.get("worst_episode")
@@ -90,16 +91,20 @@ def worst_figure(case: str, res, part: str, ep: dict, label: str | None = None):
     fig, (top, low) = new_figure((7.0, 4.6), 2, 1, sharex=True)
     top.plot(t[m], np.asarray(res[f"{part}_force_norm"])[m], color="#1f4e79", lw=1.4,
              label=f"contact force on {label or part}")
-    top.axhline(ep["transient_limit_N"], color="#b03030", ls="--", lw=1.0, label="transient limit")
-    top.axhline(ep["limit_N"], color="#d08020", ls=":", lw=1.2, label=f"{ep['kind']} limit")
+    banned = ep.get("contact_permitted") is False  # a free skull or face: no contact permitted (iso.forbidden)
+    transient = "transient limit" + (": 0, no contact permitted" if banned else "")
+    top.axhline(ep["transient_limit_N"], color="#b03030", ls="--", lw=1.0, label=transient)
+    if not (banned and ep["kind"] == "transient"):  # a banned transient episode's own limit is that 0 line
+        top.axhline(ep["limit_N"], color="#d08020", ls=":", lw=1.2, label=f"{ep['kind']} limit")
     top.set_ylabel("force [N]")
-    top.set_title(f"case {case}: the worst episode at the recommended speeds\n{ep.get('governing_limit')} governs, "
-                  f"at {ep['ratio']:.2f} x its limit", fontsize=9)
+    why = (f"{ep['reason']}" if banned and ep.get("reason") else
+           f"{ep.get('governing_limit')} governs, at {ep['ratio']:.2f} x its limit")
+    top.set_title(f"case {case}: the worst episode at the recommended speeds\n{why}", fontsize=9)
     top.legend(fontsize=7, loc="upper right")
     low.plot(t[m], np.asarray(res[f"{part}_peak_pressure"])[m], color="#2a7f62", lw=1.4, label="peak pressure")
-    for key, style, colour, label in (("transient_pressure_limit_N_per_cm2", "--", "#b03030", "transient limit"),
+    for key, style, colour, label in (("transient_pressure_limit_N_per_cm2", "--", "#b03030", transient),
                                       ("pressure_limit_N_per_cm2", ":", "#d08020", f"{ep['kind']} limit")):
-        if ep.get(key) is not None:
+        if ep.get(key) is not None and not (banned and ep["kind"] == "transient" and style == ":"):
             low.axhline(ep[key], color=colour, ls=style, lw=1.0 if style == "--" else 1.2, label=label)
     low.set_ylabel("pressure [N/cm²]")
     low.set_xlabel("time [s]")

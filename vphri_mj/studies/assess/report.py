@@ -17,14 +17,16 @@ import shlex
 from pathlib import Path
 
 from ...human import iso
+from ...human.pressure import FORBIDDEN
 from ...report.document import Image, KeyValues, Paragraph, Preformatted, Report, Section, Table, fixed, percent
 from ...report.html import write_html
 from ...report.markdown import write_markdown
 from .figures import risk_map, worst_figure
 
 STANDARD = ("ISO/TS 15066:2016 Annex A, Table A.2 (quasi-static force limit, effective spring constant and "
-            "effective mass per body region; transient limit twice the quasi-static one, none for skull, "
-            "forehead and face), as public copies of the table give it")
+            "effective mass per body region; transient limit twice the quasi-static one; no transient contact "
+            "with the skull, forehead and face: a free head may not be touched at all, a clamped one is held to "
+            "the quasi-static limit), as public copies of the table give it")
 
 #: What the simulation does not see, said in every report (docs/paper-notes.md gives the details).
 CANNOT_SEE = (
@@ -38,7 +40,8 @@ CANNOT_SEE = (
 
 
 #: The worst value and the limit of each governing criterion: (episode keys of the value and the limit, unit).
-CRITERIA = {"force transient": ("transient_peak_N", "transient_limit_N", "N"),
+CRITERIA = {FORBIDDEN: ("transient_peak_N", "transient_limit_N", "N"),  # a free head: its limit 0 N
+            "force transient": ("transient_peak_N", "transient_limit_N", "N"),
             "force quasi-static": ("peak_force_N", "limit_N", "N"),
             "pressure transient": ("transient_peak_pressure_N_per_cm2", "transient_pressure_limit_N_per_cm2", "N/cm²"),
             "pressure quasi-static": ("peak_pressure_N_per_cm2", "pressure_limit_N_per_cm2", "N/cm²")}
@@ -89,9 +92,11 @@ def region_rows(doc: dict) -> tuple[tuple, ...]:
                 ep = w["worst_episode"]
                 limit, worst, unit = _criterion(ep)
                 margin, crit = 1.0 - ep["ratio"], ep["governing_limit"]
+                if crit == FORBIDDEN:  # a free skull or face touched: over whatever the force (iso.forbidden)
+                    crit = "no contact permitted (no transient contact with a free head)"
                 where = w["position"]
             elif valid:
-                limit, worst, unit = iso.region(region).transient_N, 0.0, "N"
+                limit, worst, unit = iso.transient_limit_N(region, mount), 0.0, "N"
                 margin, crit, where = 1.0, "no contact", ""
             else:
                 limit, worst, unit, margin, crit, where = None, None, "", None, "no valid run", ""

@@ -66,8 +66,10 @@ def evaluate(item: tuple[str, Any]) -> dict[str, Any]:
                         "pressure_limit_N_per_cm2": ep.get("pressure_limit_N_per_cm2"),
                         "transient_peak_pressure_N_per_cm2": ep.get("transient_peak_pressure_N_per_cm2"),
                         "transient_pressure_limit_N_per_cm2": ep.get("transient_pressure_limit_N_per_cm2"),
-                        "end_s": ep.get("end_s"),
-                        "governing_limit": governing_limit(ep) if ep.get("transient_limit_N") else None})
+                        "end_s": ep.get("end_s"), "contact_permitted": ep.get("contact_permitted", True),
+                        "reason": ep.get("reason"),
+                        "governing_limit": governing_limit(ep) if ep.get("transient_limit_N") is not None
+                        else None})
         parts.append({"name": p["name"], "body_region": p.get("body_region"), "mount": p.get("mount"),
                       "within_limits": p.get("within_limits"), "episodes": eps})
     return {"key": key, "valid": bool(s.get("valid")), "reasons": list(s.get("invalid_reasons") or ()),
@@ -115,7 +117,8 @@ def segment_outcome(record: dict, win: list[tuple[float, float, float]], i: int,
              "episode": ep}
     verdict = Verdict.SAFE if all(e["within"] for _, e in found) else Verdict.UNSAFE
     reason = (f"{part['name']} ({part['body_region']}, {part['mount']}), episode {ep['index']}: "
-              f"{ep['governing_limit']} at {ep['ratio']:.3g} x its limit" + stopped)
+              + (f"no contact permitted ({ep['reason']})" if ep.get("contact_permitted") is False else
+                 f"{ep['governing_limit']} at {ep['ratio']:.3g} x its limit") + stopped)
     return Outcome(verdict, reason, ratio=float(ep["ratio"]), detail=worst)
 
 

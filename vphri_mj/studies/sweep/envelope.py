@@ -101,13 +101,13 @@ def envelope(rows: list[dict], facts: dict | None = None) -> list[dict]:
         if b.non_monotone:
             note += "; non-monotone: a faster speed is safe again"
         mass = masses.get(robot)
-        pfl = iso.pfl_speed_for_mount(region, mount or "transient", *mass) if mass and region in iso.REGIONS \
-            else None
+        held = mount or "transient"  # a table without mounts: the formula's own (transient) case
+        pfl = iso.pfl_speed_for_mount(region, held, *mass) if mass and region in iso.REGIONS else None
         limits = iso.REGIONS.get(region)
         vp = tables.pressure_speed(valid)
         out.append({"robot": robot, "robot_moving_mass_kg": mass[0] if mass else None,
                     "payload_kg": mass[1] if mass else None, "case": case, "body_region": region, "mount": mount,
-                    "transient_limit_N": limits.transient_N if limits else None,
+                    "transient_limit_N": iso.transient_limit_N(region, held) if limits else None,
                     "quasi_static_limit_N": limits.quasi_static_N if limits else None,
                     "safe_speed_scale": b.speed, "safe_tcp_speed_mm_s": min(at) if at and b.speed is not None
                     and all(math.isfinite(v) for v in at) else None,
@@ -116,7 +116,7 @@ def envelope(rows: list[dict], facts: dict | None = None) -> list[dict]:
                     "bound": b.kind, "capped_by": b.capped_by, "non_monotone": b.non_monotone, "note": note,
                     "lowest_tcp_speed_mm_s": lowest_tcp if math.isfinite(lowest_tcp) else None,
                     "iso_pfl_speed_m_s": pfl, "iso_pfl_speed_mm_s": None if pfl is None else 1000.0 * pfl,
-                    "iso_pfl_contact": None if pfl is None else ("transient" if mount != "clamped" else "quasi-static"),
+                    "iso_pfl_contact": None if pfl is None else iso.pfl_contact(region, held),
                     "iso_pfl_pressure_speed_mm_s": None if vp is None else 1000.0 * vp,
                     "iso_pfl_governed_by": tables.governed_by(pfl, vp),
                     "runs": len(runs), "valid_runs": len(valid), "invalid_runs": len(runs) - len(valid),
@@ -164,7 +164,9 @@ def envelope_lines(env: list[dict]) -> list[str]:
                     f"(speed scale {e['safe_speed_scale']:g}, peak {_mm(e['safe_peak_tcp_speed_mm_s'])})")
         pfl = f"{e['iso_pfl_speed_mm_s']:.0f} mm/s" if e["iso_pfl_speed_mm_s"] is not None else \
             "unknown (no robot mass)"
-        if e.get("iso_pfl_pressure_speed_mm_s") is not None:
+        if e["iso_pfl_contact"] == "none permitted":  # a free skull or face: no contact, so no speed
+            pfl += f" ({iso.forbidden_reason(e['body_region'])})"
+        elif e.get("iso_pfl_pressure_speed_mm_s") is not None:
             pfl += (f", pressure {e['iso_pfl_pressure_speed_mm_s']:.0f} mm/s for the surface met: "
                     f"{e['iso_pfl_governed_by']} governs")
         inv = f"; {e['invalid_runs']} of {e['runs']} runs invalid ({e['invalid_reason']})" if e["invalid_runs"] else ""
@@ -200,7 +202,8 @@ def envelope_figure(env: list[dict], name: str):
             if e is not None:
                 used |= _bar(axe, e, x[i] - group / 2 + (k + 0.5) * width, width, top, 7.5)
     for i, slot in enumerate(slots):
-        pfl = next((e["iso_pfl_speed_mm_s"] for e in env if _slot(e) == slot and e["iso_pfl_speed_mm_s"]), None)
+        pfl = next((e["iso_pfl_speed_mm_s"] for e in env if _slot(e) == slot and e["iso_pfl_speed_mm_s"] is not None),
+                   None)
         if pfl is not None:
             axe.hlines(pfl, x[i] - group / 2, x[i] + group / 2, color="k", lw=2)
     axe.set_xticks(x, slots)

@@ -169,7 +169,7 @@ def table(sweep, rows: list[dict]) -> list[dict]:
                  "runs": len(runs), "valid_runs": len(valid), "invalid_runs": len(runs) - len(valid),
                  "invalid_reasons": tables.rules_text(tables.reason_rules(runs)),
                  "iso_pfl_speed_mm_s": None if pfl is None else 1000.0 * pfl,
-                 "iso_pfl_contact": "transient" if mount == "transient" else "quasi-static",
+                 "iso_pfl_contact": iso.pfl_contact(region, mount),
                  "iso_pfl_pressure_speed_mm_s": None if vp is None else 1000.0 * vp,
                  "iso_pfl_governed_by": tables.governed_by(pfl, vp),
                  "highest_safe_speed_scale": b.speed, "capped_by": b.capped_by,
