@@ -47,9 +47,13 @@ def test_no_contact_is_safe_and_an_invalid_run_gives_no_verdict():
 
 
 def test_a_task_stopped_before_the_segment_gives_no_verdict_on_it():
-    """Frozen at 0.8 s in segment 0: segment 1 was never run (INVALID), segment 0 is judged, the stop said."""
+    """Frozen at 0.8 s in segment 0: segment 1 was never run (INVALID, the reason naming the search's run whose
+    time it gives: the re-run of recommended.toml stops elsewhere), segment 0 is judged, the stop said."""
     rec = _rec([_ep(0.5, True, 0.9)], end=0.8)
-    assert segment_outcome(rec, WIN, 1, {}).verdict is Verdict.INVALID
+    one = segment_outcome(rec, WIN, 1, {"run": "B:0.5,0.05"})
+    assert one.verdict is Verdict.INVALID
+    assert one.reason == ("the task never reached segment 1 (in the search's run B:0.5,0.05, the task's time stopped "
+                          "at 0.800 s; the segment starts at 1.250 s)")
     zero = segment_outcome(rec, WIN, 0, {})
     assert zero.verdict is Verdict.SAFE and "stopped in the segment at 0.800 s" in zero.reason
 

@@ -93,6 +93,21 @@ def test_each_search_holds_for_every_part_it_counts(generated):
             assert c["bounded_by"]["verdict"] != "safe" and 0 < c["bounded_by"]["scale"] - safe <= 0.3 + 1e-12
 
 
+def test_a_refinement_never_raises_a_segment_s_value(generated):
+    """Segment 0 has no safe scale in case A (some part is over a limit even at 0.05); the recommendation's re-run
+    is not safe, and its refinement searches only the parts over a limit there, which it finds safe at 0.05. That
+    answers for those parts only: the segment stays without a safe scale, decided by the search (before
+    rounds.py, refinement 1 raised the recommendation from none to 0.05)."""
+    _, _, (out, doc, _) = generated
+    assert doc["refinements"] and all(r["segment"] == 0 for r in doc["refinements"])
+    for r in doc["refinements"]:
+        assert r["now"] is None or (r["was"] is not None and r["now"] <= r["was"]), r
+    c = doc["segments"][0]["cases"]["A"]
+    assert c["status"] == "none-safe" and c["decided_by"] == "search"
+    assert doc["segments"][0]["recommended_scale"] is None
+    assert "NOT SAFE: segments [0] have no safe speed" in (out / "recommended.toml").read_text()
+
+
 def test_every_run_is_counted_once_and_the_verdicts_follow_the_runs(generated):
     cfg, parts, (out, doc, finals) = generated
     tally = doc["run_counts"]

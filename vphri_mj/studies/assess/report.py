@@ -4,10 +4,11 @@ of recommended.toml (one Result per case).
 
 Sections: the scope (robot, model file and its SHA-256, task, body parts and mounts, cases, the standard's
 table); per body region, mount and case the limit, the worst simulated value at the recommended speeds, the
-margin, the governing criterion and the valid and invalid runs; the recommended speed per segment and the
-cycle time it costs; the risk map (every body part's margin at the recommended speeds) and the worst
-episode's force and pressure over time with their limits (studies/assess/figures.py); the assumptions; the
-command that reproduces the report; provenance.
+margin, the governing criterion and the valid and invalid runs; the recommended speed per segment, the highest
+safe speed per segment and case with the bound that limits it and the round that decided it (studies/assess/
+rounds.py), and the change of the cycle time; the risk map (every body part's margin at the recommended
+speeds) and the worst episode's force and pressure over time with their limits (studies/assess/figures.py);
+the assumptions; the command that reproduces the report; provenance.
 """
 
 from __future__ import annotations
@@ -100,6 +101,8 @@ def region_rows(doc: dict) -> tuple[tuple, ...]:
 
 
 def speed_rows(doc: dict) -> tuple[tuple, ...]:
+    """Table 2: per segment the recommendation, the case that bounds it and the bound that limits it there,
+    with the round that decided it (rounds.py: the refinement's own bound where a refinement lowered it)."""
     rows = []
     for seg in doc["segments"]:
         reached = {c: v for c, v in seg["cases"].items() if v["status"] != "not-reached"}
@@ -107,14 +110,36 @@ def speed_rows(doc: dict) -> tuple[tuple, ...]:
         note = f" (not reached in case {', '.join(skipped)}: the task stops earlier)" if skipped else ""
         if not reached:
             rows.append((seg["segment"], seg["scenario_scale"], seg["scenario_tcp_speed_mm_s"], None, None, None,
-                         "not reached in any case: the scenario's speed kept, unassessed"))
+                         "not reached in any case: the scenario's speed kept, unassessed", None))
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1]["highest_safe_scale"] or 0.0)
         b = c["bounded_by"]
         rows.append((seg["segment"], seg["scenario_scale"], seg["scenario_tcp_speed_mm_s"], seg["recommended_scale"],
                      seg["recommended_tcp_speed_mm_s"], case,
-                     ("whole bracket safe" if b is None else b["reason"]) + note))
+                     ("whole bracket safe" if b is None else b["reason"]) + note, c["decided_by"]))
     return tuple(rows)
+
+
+def case_rows(doc: dict) -> tuple[tuple, ...]:
+    """Table 3: per segment and case the decided highest safe scale, its TCP speed, the bound that limits it
+    and the round that decided it; the first round's scale where a refinement replaced it."""
+    rows = []
+    for seg in doc["segments"]:
+        for case, c in seg["cases"].items():
+            b, first = c["bounded_by"], c["rounds"][0]
+            why = b["reason"] if b else c["summary"] if c["status"] == "not-reached" else "whole bracket safe"
+            rows.append((seg["segment"], case, c["status"], c["highest_safe_scale"], c["tcp_speed_mm_s"], why,
+                         c["decided_by"],
+                         first["highest_safe_scale"] if c["decided_by"] != first["round"] else None))
+    return tuple(rows)
+
+
+def _refined(r: dict) -> Paragraph:
+    return Paragraph(f"Refinement {r['round']} (case {r['case']}): segment {r['segment']} searched again with the "
+                     f"other segments at their recommended scales, since the recommendation's re-run was not safe: "
+                     f"{r['summary']}; the recommendation {'lowered' if r['now'] != r['was'] else 'kept'} from "
+                     f"{r['was']} to {r['now']} (Tables 2 and 3 give the value and the bound of the round that "
+                     "decides it).")
 
 
 def build_report(doc: dict, finals: dict, cfg, command: list[str], run_json: dict) -> Report:
@@ -188,16 +213,24 @@ def build_report(doc: dict, finals: dict, cfg, command: list[str], run_json: dic
                   f"{rec['grid_of_same_resolution']}); {rec['others_held']}. The recommendation is "
                   f"{rec['recommended']}. {doc['runs']} runs in all."),
         Table(("segment", "scenario scale [-]", "scenario TCP [mm/s]", "recommended scale [-]",
-               "recommended TCP [mm/s]", "bounding case", "bounded by"), speed_rows(doc),
+               "recommended TCP [mm/s]", "bounding case", "bounded by", "decided by"), speed_rows(doc),
               caption="Peak TCP speed of the desired motion in each segment, at the scenario's and the recommended "
-                      "scales", formats={"scenario scale [-]": fixed(4), "recommended scale [-]": fixed(4),
-                                         "scenario TCP [mm/s]": fixed(0), "recommended TCP [mm/s]": fixed(0)}),
-        *(Paragraph(f"Refined (round {r['round']}, case {r['case']}): segment {r['segment']} searched again with the "
-                    f"other segments at their recommended scales, since the recommendation's re-run was not safe: "
-                    f"{r['summary']}; lowered from {r['was']} to {r['now']}.") for r in doc.get("refinements", ())),
+                      "scales; the bounding case's bound, of the round that decided its scale (search: the others "
+                      "at the scenario's scales; refinement k: at their recommended scales)",
+              formats={"scenario scale [-]": fixed(4), "recommended scale [-]": fixed(4),
+                       "scenario TCP [mm/s]": fixed(0), "recommended TCP [mm/s]": fixed(0)}),
+        *(_refined(r) for r in doc.get("refinements", ())),
+        Table(("segment", "case", "status", "highest safe scale [-]", "TCP [mm/s]", "bounded by", "decided by",
+               "first round's scale [-]"), case_rows(doc),
+              caption="Per segment and case the highest safe scale, its peak TCP speed and the bound that limits it, "
+                      "from the round that decided it; the first round's scale (the search, the others at the "
+                      "scenario's scales) only where a refinement replaced it",
+              formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
+                       "first round's scale [-]": fixed(4)}),
         KeyValues((("cycle time at the scenario's speeds [s]", ct["scenario"]),
                    ("cycle time at the recommended speeds [s]", ct["recommended"]),
-                   ("cost [s]", ct["recommended"] - ct["scenario"])), caption="Cycle time"),
+                   ("cycle time change, recommended - scenario [s] (negative: faster)",
+                    ct["change"])), caption="Cycle time"),
     ), page_break=True)
     forces = Section("The worst episodes", tuple(figures))
     assumptions = Section("Assumptions", (

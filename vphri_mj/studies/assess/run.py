@@ -98,8 +98,9 @@ def segment_outcome(record: dict, win: list[tuple[float, float, float]], i: int,
         return Outcome(Verdict.INVALID, "invalid run: " + "; ".join(record["reasons"]), detail=detail)
     end = record["t_interp_end_s"]
     if end is None or end < win[i][0] + TIME_EPS:
-        return Outcome(Verdict.INVALID, f"{NOT_REACHED} {i} (its time stopped at "
-                                        f"{end:.3f} s; the segment starts at {win[i][0]:.3f} s)", detail=detail)
+        run = f"in the search's run {detail['run']}" if detail.get("run") else "in this run"
+        return Outcome(Verdict.INVALID, f"{NOT_REACHED} {i} ({run}, the task's time stopped at {end:.3f} s; "
+                                        f"the segment starts at {win[i][0]:.3f} s)", detail=detail)
     # Stopped within segment i (a reaction froze the task on a contact of this segment): judged on the
     # episodes it made, the stop said in the reason.
     stopped = (f"; the task stopped in the segment at {end:.3f} s of {win[i][1]:.3f} s"

@@ -6,9 +6,7 @@ report.html / report.md (studies/assess/report.py).
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import json
 import time
 from pathlib import Path
@@ -29,28 +27,14 @@ from .assess import (
     base_scales,
     check,
     contact_segments,
-    not_reached,
+    recommend,
     refine,
     tcp_peaks_mm_s,
 )
 from .report import write_report
+from .rounds import bound, case_entry, csv_text, decide
 from .run import governing_limit, record_segments, windows
 from .search import evaluations_needed, grid_evaluations
-
-CSV_COLUMNS = ("segment", "case", "status", "highest_safe_scale", "tcp_speed_mm_s", "scenario_scale",
-               "scenario_tcp_speed_mm_s", "recommended_scale", "bounded_by", "runs")
-
-
-def _bound(search) -> dict | None:
-    b = search.result.bound
-    if b is None:
-        return None
-    d = b.outcome.detail or {}
-    ep = d.get("episode")
-    return {"scale": b.scale, "verdict": b.outcome.verdict.value, "reason": b.outcome.reason, "run": d.get("run"),
-            "body_part": d.get("body_part"), "body_region": d.get("body_region"), "mount": d.get("mount"),
-            "episode": None if ep is None else ep["index"], "episode_start_s": None if ep is None else ep["start_s"],
-            "limit": None if ep is None else ep["governing_limit"], "ratio": b.outcome.ratio}
 
 
 def final_runs(cfg, cases, recommended, runner: Runner | None = None, parts=None) -> tuple[dict, dict | None]:
@@ -125,8 +109,8 @@ def verdict_of(result) -> dict:
     end = float(result["t_interp"][-1])
     unrun = [i for i, (a, _, _) in enumerate(win) if end < a]
     if unrun:
-        why += (f"; the task stopped at {end:.3f} s of its time (a reaction's stop that did not release), so "
-                f"segments {', '.join(map(str, unrun))} are not run in this case")
+        why += (f"; in this re-run of recommended.toml the task stopped at {end:.3f} s of its time (a reaction's stop "
+                f"that did not release), so segments {', '.join(map(str, unrun))} are not run in this case")
     return {"safe": safe, "valid": s.get("valid"), "within_limits": s.get("within_limits"), "verdict": why,
             "segments_not_run": unrun}
 
@@ -146,31 +130,18 @@ def worst_episodes(result) -> list[dict]:
     return out
 
 
-def build(cfg, searches: dict, finals: dict, *, lo, hi, tol, wall_time_s: float, records: dict | None = None) -> dict:
-    """The assessment.json document (`records`: the final runs of generated body parts, final_runs)."""
+def build(cfg, searches: dict, finals: dict, *, lo, hi, tol, wall_time_s: float, records: dict | None = None,
+          refined=()) -> dict:
+    """The assessment.json document (`records`: the final runs of generated body parts, final_runs; `refined`:
+    (round, the other segments' scales, Search) of every refinement, rounds.case_entry)."""
     base = base_scales(cfg)
     rec = searches["recommended"]
     rec_scales = tuple(base[i] if r is None else r for i, r in enumerate(rec))
     resolved_rec = at_scales(cfg, cfg.case, rec_scales)
     base_tcp, rec_tcp = tcp_peaks_mm_s(at_scales(cfg, cfg.case, base)), tcp_peaks_mm_s(resolved_rec)
-    segments = []
+    segments, tcp = [], {}
     for i in range(len(base)):
-        per_case = {}
-        for s in (x for x in searches["searches"] if x.segment == i):
-            safe = s.result.safe_scale
-            tcp = None if safe is None else tcp_peaks_mm_s(at_scales(cfg, s.case, tuple(
-                safe if j == i else b for j, b in enumerate(base))))[i]
-            status = "not-reached" if not_reached(s) else s.result.status.value
-            per_case[s.case] = {"status": status, "highest_safe_scale": safe, "tcp_speed_mm_s": tcp,
-                                "bounded_by": _bound(s), "runs": len(s.result.evaluations),
-                                "invalid_runs": len(s.result.invalid), "monotone": s.result.monotone,
-                                "evaluations": [{"scale": e.scale, "verdict": e.outcome.verdict.value,
-                                                 "reason": e.outcome.reason, "ratio": e.outcome.ratio,
-                                                 "run": (e.outcome.detail or {}).get("run"),
-                                                 "run_valid": (e.outcome.detail or {}).get("valid")}
-                                                for e in s.result.evaluations],
-                                "summary": s.note or s.result.summary(),
-                                "parts_reached": s.parts_reached, "parts_searched": s.parts_searched}
+        per_case = {s.case: case_entry(cfg, base, s, refined, tcp) for s in searches["searches"] if s.segment == i}
         segments.append({"segment": i, "scenario_scale": base[i], "scenario_tcp_speed_mm_s": base_tcp[i],
                          "recommended_scale": rec[i], "recommended_tcp_speed_mm_s": rec_tcp[i] if rec[i] else None,
                          "cases": per_case})
@@ -207,28 +178,15 @@ def build(cfg, searches: dict, finals: dict, *, lo, hi, tol, wall_time_s: float,
                                   "reaches the segment has no say in it)"},
         "runs": searches["runs"],
         "segments": segments,
-        "cycle_time_s": {"scenario": windows(at_scales(cfg, cfg.case, base))[-1][1],
-                         "recommended": windows(resolved_rec)[-1][1]},
+        "cycle_time_s": _cycle_times(windows(at_scales(cfg, cfg.case, base))[-1][1], windows(resolved_rec)[-1][1]),
         "recommended_run": final,
         "wall_time_s": wall_time_s,
     }
 
 
-def csv_text(doc: dict) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
-    for seg in doc["segments"]:
-        for case, c in seg["cases"].items():
-            b = c["bounded_by"]
-            w.writerow([seg["segment"], case, c["status"], _cell(c["highest_safe_scale"]), _cell(c["tcp_speed_mm_s"]),
-                        _cell(seg["scenario_scale"]), _cell(seg["scenario_tcp_speed_mm_s"]),
-                        _cell(seg["recommended_scale"]), "" if b is None else b["reason"], c["runs"]])
-    return buf.getvalue()
-
-
-def _cell(v) -> str:
-    return "" if v is None else repr(float(v))
+def _cycle_times(scenario: float, recommended: float) -> dict:
+    """The cycle times [s], and their change: recommended - scenario (negative: the recommendation is faster)."""
+    return {"scenario": scenario, "recommended": recommended, "change": recommended - scenario}
 
 
 def recommended_toml(cfg, doc: dict) -> str:
@@ -282,7 +240,7 @@ def _assess_and_write(cfg, tmp: Path, cases, runner, lo, hi, tol, parts, started
                         + (f", each of the {len(generated)} body parts" if generated else ""))
     finals, records = final_runs(cfg, cases, rec, runner, generated)
     in_process = len(finals)
-    refinements = []
+    refinements, refined, n = [], [], len(rec)
     for round_ in range(REFINE_ROUNDS):
         if generated is None:
             failing = {c: (contact_segments(r), None) for c, r in finals.items() if not verdict_of(r)["safe"]}
@@ -296,24 +254,24 @@ def _assess_and_write(cfg, tmp: Path, cases, runner, lo, hi, tol, parts, started
                                   bad)
         if not any(segs for segs, _ in failing.values()):
             break
-        lowered = list(searches["recommended"])
         for c, (segs, bad) in failing.items():
             for s in refine(cfg, c, segs, list(rec), lo=lo, hi=hi, tol=tol, runner=runner,
                             records=None if records is None else records[c], parts=bad):
-                safe = s.result.safe_scale
-                before = lowered[s.segment]
-                lowered[s.segment] = None if safe is None else min(safe, before if before is not None else safe)
-                refinements.append({"round": round_ + 1, "case": c, "segment": s.segment,
-                                    "others_at": list(rec), "was": before, "now": lowered[s.segment],
-                                    "summary": s.note or s.result.summary(), "bounded_by": _bound(s)})
-        searches["recommended"] = lowered
+                before = searches["recommended"][s.segment]
+                refined.append((round_ + 1, rec, s))
+                searches["recommended"] = recommend([d for _, d in decide(searches["searches"], refined)], n)
+                refinements.append({"round": round_ + 1, "case": c, "segment": s.segment, "others_at": list(rec),
+                                    "highest_safe_scale": s.result.safe_scale, "was": before,
+                                    "now": searches["recommended"][s.segment],
+                                    "summary": s.note or s.result.summary(), "bounded_by": bound(s)})
         rec = _lowered(searches)
         finals, records = final_runs(cfg, cases, rec, runner, generated)
         in_process += len(finals)
     # The runs of the executor (searches, and with generated parts their screening and final runs); the
     # final runs made here, in this process (the recommendation in every case, or each case's worst part).
     searches["runs"] = runner.count
-    doc = build(cfg, searches, finals, lo=lo, hi=hi, tol=tol, wall_time_s=time.perf_counter() - t0, records=records)
+    doc = build(cfg, searches, finals, lo=lo, hi=hi, tol=tol, wall_time_s=time.perf_counter() - t0, records=records,
+                refined=refined)
     doc["refinements"] = refinements
     doc["runs_in_process"] = in_process
     doc["run_counts"] = None if generated is None else runner.tally()
