@@ -89,7 +89,7 @@ def test_a_bad_set_value_is_named_as_the_users_set_not_the_presets_file(tmp_path
 
     with pytest.raises(ConfigError) as exc:
         load_scenario("paper-B", {"wall.damping": -5.0})
-    assert str(exc.value) == "--set wall.damping=-5.0 (on the preset paper-B): must be >= 0.0, got -5.0"
+    assert str(exc.value) == "--set wall.damping=-5.0 on the preset paper-B: wall.damping: must be >= 0.0, got -5.0"
     bad = tmp_path / "mine.toml"
     bad.write_text('case = "A"\n[trajectory]\nq0 = [0, 0, 0, 0, 0, 0]\nqf = [0, 0, 0, 0, 0, 0]\n[wall]\ndamping = -1\n')
     with pytest.raises(ConfigError) as exc:
@@ -97,4 +97,4 @@ def test_a_bad_set_value_is_named_as_the_users_set_not_the_presets_file(tmp_path
     assert str(exc.value) == f"{bad}: wall.damping: must be >= 0.0, got -1.0"
     with pytest.raises(ConfigError) as exc:
         load_scenario(bad, {"wall.damping": -2.0})
-    assert str(exc.value) == f"--set wall.damping=-2.0 (on {bad}): must be >= 0.0, got -2.0"
+    assert str(exc.value) == f"--set wall.damping=-2.0 on {bad}: wall.damping: must be >= 0.0, got -2.0"

@@ -63,13 +63,13 @@ def test_scenario_toml_reproduces_the_summary_exactly(first_run, tmp_path):
 
 
 @pytest.mark.parametrize(("item", "expected"), [
-    ("wall.damping=-1", "--set wall.damping=-1 (on the preset paper-B): must be >= 0.0, got -1"),
+    ("wall.damping=-1", "--set wall.damping=-1 on the preset paper-B: wall.damping: must be >= 0.0, got -1"),
     ("joint.kmax=[1, 2]", "joint.kmax: the ur3 has 6 joints; expected 6 numbers, got 2"),
-    ("wall.body_region=elbow", "--set wall.body_region='elbow' (on the preset paper-B): must be one of"),
+    ("wall.body_region=elbow", "--set wall.body_region='elbow' on the preset paper-B: wall.body_region: must be"),
     ("wall.dampin=3", "--set wall.dampin: unknown key; did you mean 'wall.damping'?"),
     ("duration", "--set 'duration': expected KEY=VALUE"),
     ("case=[A", "--set case: '[A' is not a TOML value"),
-    ("name=../x", "--set name='../x' (on the preset paper-B): '../x' is not a valid name"),
+    ("name=../x", "--set name='../x' on the preset paper-B: name: '../x' is not a valid name"),
 ])
 def test_set_is_validated_like_the_file(tmp_path, capsys, item, expected):
     assert cli.main(["run", "paper-B", "--out", str(tmp_path / "o"), "--set", item]) == 2

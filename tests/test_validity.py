@@ -173,7 +173,7 @@ def test_a_free_body_part_carried_too_far_but_a_clamped_one_is_never_checked():
 def test_validity_thresholds_are_checked():
     with pytest.raises(ConfigError, match=r"validity.saturated_share: must be <= 1.0, got 1.5"):
         ValidityConfig(saturated_share=1.5)
-    with pytest.raises(ConfigError, match=r"--set validity.part_travel_m=0 \(on the preset paper-B\): must be > 0.0, got 0"):
+    with pytest.raises(ConfigError, match=r"validity.part_travel_m: must be > 0.0, got 0"):
         load_scenario("paper-B", {"validity.part_travel_m": 0})
     assert load_scenario("paper-B", {"validity.part_travel_m": 0.5}).validity.part_travel_m == 0.5
 

@@ -173,10 +173,10 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
         return scenario_from_dict(doc)
     except ConfigError as exc:
         message = str(exc)
-        key, _, rest = message.partition(": ")
+        key = message.partition(": ")[0]
         if overrides and key in overrides:  # the user's --set, not the file: name it so
             where = f"the preset {path.stem}" if path.resolve().parent == PRESET_DIR.resolve() else str(path)
-            raise ConfigError(f"--set {key}={overrides[key]!r} (on {where}): {rest}") from None
+            raise ConfigError(f"--set {key}={overrides[key]!r} on {where}: {message}") from None
         raise ConfigError(f"{path}: {message}") from None
 
 
