@@ -184,6 +184,9 @@ def test_the_runner_s_workers_outlive_the_threads_that_submit_to_them():
     ({"lo": -1.0}, r"assess.lo: a speed scale is at least 0, got -1.0"),
     ({"hi": 0.01}, r"assess.hi: must be above assess.lo = 0.05, got 0.01"),
     ({"tol": 0.0}, r"assess.tol: the tolerance must be above 0, got 0.0"),
+    ({"lo": 0.0}, r"assess.lo \(--lo\): a speed scale above 0 \(a segment at 0 never moves\), got 0.0"),
+    ({"hi": 1.5}, r"assess.hi \(--hi\): at most 1, got 1.5 \(a segment's speed scale is the fraction of the "
+                  r"joints' rated speeds and accelerations it runs at"),
     ({"cases": ("A", "C")}, r"assess.cases: 'C' is not one of A, B, B-physical"),
     ({"cases": ()}, r"assess.cases: give at least one of A, B, B-physical"),
 ])
