@@ -62,6 +62,19 @@ def test_a_wall_out_of_reach_prints_no_contact_and_no_none(tmp_path, capsys):
     assert "no contact: the arm never touched the wall" in out and "None" not in out
 
 
+def test_a_part_no_motion_can_reach_is_said_to_be_out_of_reach(tmp_path, capsys):
+    """A position typed in mm puts the part hundreds of metres away: the run warns that no motion of the arm
+    can touch it (its box farther from the first joint than twice the arm's reach bound); a part merely beside
+    the path (2.8 m: within twice the UR3's 1.74 m bound) gets no warning."""
+    assert cli.main(["run", "paper-B", "--out", str(tmp_path / "o"), "--set", "wall.pos=[266.5, -366, 300]",
+                     "--set", "duration=0.05"]) == 0
+    err = capsys.readouterr().err
+    assert "wall.pos: the part is 543 m from the arm's first joint, more than 2 x its reach (1.74 m)" in err
+    assert cli.main(["run", "paper-B", "--out", str(tmp_path / "p"), "--set", "wall.pos=[2.0, 2.0, 0.3]",
+                     "--set", "duration=0.05"]) == 0
+    assert "reach" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(("case", "damping"), [("B", 1e5), ("A", 5e4)])
 def test_wall_damping_is_in_the_stability_check(tmp_path, capsys, case, damping):
     assert cli.main(["run", f"paper-{case}", "--out", str(tmp_path / "o"), "--set", f"wall.damping={damping}"]) == 2

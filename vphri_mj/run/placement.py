@@ -9,6 +9,8 @@ anyway, and says so.
 
 from __future__ import annotations
 
+import logging
+
 import mujoco
 import numpy as np
 
@@ -16,8 +18,13 @@ from ..core.errors import ConfigError
 from ..scenario.parts import WALL_NAME
 from .walls import moves
 
+log = logging.getLogger(__name__)
+
 #: How far (m) the distance query looks; only penetrations (negative distances) matter here.
 _DISTMAX = 0.05
+#: A body part this many times the arm's reach from its first joint is said to be out of reach: no contact
+#: can happen, and a position typed in mm (1000x) is the likely cause.
+FAR_OUT = 2.0
 
 
 def overlaps(model: mujoco.MjModel, data: mujoco.MjData, wall_geom: int, parts: tuple[int, ...] = ()) -> list[dict]:
@@ -44,13 +51,35 @@ def overlaps(model: mujoco.MjModel, data: mujoco.MjData, wall_geom: int, parts: 
     return sorted(out, key=lambda o: -o["depth_m"])
 
 
+def out_of_reach(scenario, data: mujoco.MjData) -> list[tuple[str, float, float]]:
+    """(part, its box's distance from the arm's first joint [m], the arm's reach [m]) of every body part farther
+    than FAR_OUT x the reach (run/walls.py's bound on any arm point's distance from a joint axis): parts that
+    no motion of the arm can touch (data: kinematics done)."""
+    reach = float(scenario.components.wall[0].reach)
+    base = data.xanchor[int(scenario.plant.model.dof_jntid[scenario.plant.dof_idx[0]])]  # the first joint's anchor
+    out = []
+    for part in scenario.wall.parts:
+        rot = data.geom_xmat[part.geom].reshape(3, 3)
+        local = np.abs(rot.T @ (base - data.geom_xpos[part.geom])) - np.asarray(part.cfg.size, float)
+        dist = float(np.linalg.norm(np.maximum(local, 0.0)))
+        if dist > FAR_OUT * reach:
+            out.append((part.name, dist, reach))
+    return out
+
+
 def check(scenario) -> None:
     """Refuse a scenario whose robot starts inside one of its body parts (ConfigError naming the part, the
-    geom and the depth)."""
+    geom and the depth); warn of a part no motion of the arm can reach (a position in mm?)."""
     cfg = scenario.cfg
     plant = scenario.plant
     data = mujoco.MjData(plant.model)
     data.qpos[plant.qpos_idx] = cfg.trajectory.q0
+    mujoco.mj_kinematics(plant.model, data)
+    for name, dist, reach in out_of_reach(scenario, data):
+        where = "wall" if name == WALL_NAME else f"body.{name}"
+        log.warning("%s.pos: the part is %.3g m from the arm's first joint, more than %g x its reach (%.2f m): no "
+                    "motion of the arm can touch it, and its verdict will be \"no contact\" (positions are in m; "
+                    "one in mm is 1000x too far)", where, dist, FAR_OUT, reach)
     for part in scenario.wall.parts:
         found = overlaps(plant.model, data, part.geom, tuple(p.geom for p in scenario.wall.parts))
         if not found:
