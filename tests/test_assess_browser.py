@@ -26,7 +26,8 @@ CASES = {"own": ("A", "B"), "generated": ("A",), "refined": ("B",)}
 REGIONS = ("hand", "lower_arm")
 
 
-@pytest.fixture(scope="module", params=tuple(CASES))
+@pytest.fixture(scope="module",
+                params=[pytest.param(k, marks=pytest.mark.slow) if k == "refined" else k for k in CASES])
 def opened(request, tmp_path_factory):
     sync_api = _need_browser()
     out = tmp_path_factory.mktemp("assess") / "out"

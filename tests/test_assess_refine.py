@@ -124,6 +124,7 @@ def md_rows(text: str, first: str) -> list[list[str]]:
     return rows
 
 
+@pytest.mark.slow
 def test_a_refined_scale_is_what_every_output_gives(refined):
     """Segment 4 lowered by the refinement: the CSV row, the JSON entry and both reports give the refinement's
     value, its TCP speed and its own bound (not the first round's), and say that refinement 1 decided it; the
@@ -178,6 +179,7 @@ def test_a_refined_scale_is_what_every_output_gives(refined):
     assert first_bound not in md and first_bound not in html
 
 
+@pytest.mark.slow
 def test_the_cycle_time_change_is_recommended_minus_scenario(refined):
     """Faster at the recommendation: the change is negative, and the report calls it a change, not a cost."""
     out, doc, _ = refined
