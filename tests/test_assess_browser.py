@@ -21,13 +21,15 @@ from vphri_mj.studies.assess.parts import generated_parts
 from vphri_mj.studies.assess.run import NOT_REACHED
 from vphri_mj.studies.assess.write import write_assessment
 
+#: Three assessments and a browser (Chromium) for each: the slow tier's (CI runs it), not the inner loop's.
+pytestmark = pytest.mark.slow
+
 #: The cases of each report: the scenario's own hand in A and B; the generated parts in A; the refined UR5e task in B.
 CASES = {"own": ("A", "B"), "generated": ("A",), "refined": ("B",)}
 REGIONS = ("hand", "lower_arm")
 
 
-@pytest.fixture(scope="module",
-                params=[pytest.param(k, marks=pytest.mark.slow) if k == "refined" else k for k in CASES])
+@pytest.fixture(scope="module", params=tuple(CASES))
 def opened(request, tmp_path_factory):
     sync_api = _need_browser()
     out = tmp_path_factory.mktemp("assess") / "out"
