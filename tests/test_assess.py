@@ -181,7 +181,7 @@ def test_the_runner_s_workers_outlive_the_threads_that_submit_to_them():
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
-    ({"lo": -1.0}, r"assess.lo: a speed scale is at least 0, got -1.0"),
+    ({"lo": -1.0}, r"assess.lo \(--lo\): a speed scale above 0 \(a segment at 0 never moves\), got -1.0"),
     ({"hi": 0.01}, r"assess.hi: must be above assess.lo = 0.05, got 0.01"),
     ({"tol": 0.0}, r"assess.tol: the tolerance must be above 0, got 0.0"),
     ({"lo": 0.0}, r"assess.lo \(--lo\): a speed scale above 0 \(a segment at 0 never moves\), got 0.0"),

@@ -69,10 +69,11 @@ def test_a_part_no_motion_can_reach_is_said_to_be_out_of_reach(tmp_path, capsys)
     assert cli.main(["run", "paper-B", "--out", str(tmp_path / "o"), "--set", "wall.pos=[266.5, -366, 300]",
                      "--set", "duration=0.05"]) == 0
     err = capsys.readouterr().err
-    assert "wall.pos: the part is 543 m from the arm's first joint, more than 2 x its reach (1.74 m)" in err
+    assert ("wall.pos: the part is 543 m from the arm's first joint, more than 2 x a bound on how far any arm point "
+            "can be from a joint axis (1.74 m)") in err
     assert cli.main(["run", "paper-B", "--out", str(tmp_path / "p"), "--set", "wall.pos=[2.0, 2.0, 0.3]",
                      "--set", "duration=0.05"]) == 0
-    assert "reach" not in capsys.readouterr().err
+    assert "no motion of the arm can touch it" not in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(("case", "damping"), [("B", 1e5), ("A", 5e4)])

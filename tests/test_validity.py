@@ -141,7 +141,8 @@ def test_a_softer_configured_tissue_does_not_loosen_the_depth_rule_and_a_stiffer
     limit = 2 * 280.0 / 75e3
     soft = _part(stiffness_N_per_m=7.5e3, max_penetration_m=1.001 * limit)
     assert validity.check(_cfg(), _recording(), [soft], SPEED_OK)["invalid_reasons"] == [
-        "penetration: 7.5 mm into hand (hand), deeper than 2 x F_T / k = 7.5 mm"]
+        "penetration: 7.5 mm into hand (hand), deeper than 2 x F_T / k = 7.5 mm, k = 75000 N/m the hand's Annex A "
+        "value, stiffer than the configured 7500"]
     stiff = _part(stiffness_N_per_m=150e3, max_penetration_m=0.51 * limit)
     assert validity.check(_cfg(), _recording(), [stiff], SPEED_OK)["invalid_reasons"] == [
         "penetration: 3.8 mm into hand (hand), deeper than 2 x F_T / k = 3.7 mm"]
@@ -261,3 +262,7 @@ def test_a_detection_with_nothing_touched_that_stops_the_task_is_a_false_alarm()
     assert validity.check(cfg, _detecting(58, 58, 0.058), [], SPEED_OK)["valid"]  # touched at that step
     assert validity.check(cfg, _detecting(60, 50, 0.058), [], SPEED_OK)["valid"]  # a detection of a contact
     assert validity.check(cfg, _detecting(58, None, 2.0, n=2100), [], SPEED_OK)["valid"]  # the task finished
+    # freeze-release: a false detection at 58 released, then a real contact at 400 that stopped the task for good
+    assert validity.check(cfg, _detecting(58, 400, 0.4), [], SPEED_OK)["valid"]
+    # a run shorter than its task, its time moving to its last step, is not stopped
+    assert validity.check(cfg, _detecting(58, None, 5.0, n=300), [], SPEED_OK)["valid"]

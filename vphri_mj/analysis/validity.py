@@ -17,12 +17,14 @@ A run is invalid, and its ISO/TS 15066 verdict withheld ("no verdict"), when any
   where that is stiffer: the stricter depth; a softer configured spring does not make the body
   softer, so it never loosens the rule, e.g. a figure typed in N/mm): F_T / k is how far the
   standard's own linear tissue model compresses at the limit (the hand: 3.7 mm), and far beyond it
-  the model, calibrated at pain onset, says nothing (the tissue is compressed onto bone). The
-  spring force there is k x > compression_factor x F_T: such a run is far over the limit anyway, so
-  the rule never withholds a "within" verdict.
-- ``false alarm``: the collision detection fired before anything was touched, and the task never reached
-  its end (the freeze held it): the run's "no contact" would be the verdict of a motion it never ran
-  (seen: paper-B at T_f = 0.3 s detects at 0.058 s in free motion and stands still for the rest).
+  the model, calibrated at pain onset, says nothing (the tissue is compressed onto bone). With the
+  configured spring at least the region's, the spring force there is k x > compression_factor x F_T:
+  such a run is far over the limit anyway, so the rule never withholds a "within" verdict; with a
+  softer configured spring it can (a tissue model the body does not follow that deep: no verdict).
+- ``false alarm``: the task's time stood still to the run's end short of T_f (a stop that did not
+  release) after a collision detection, with nothing touched up to that stop: the run's "no contact" would
+  be the verdict of a motion it never ran (seen: paper-B at T_f = 0.3 s detects at 0.058 s in free motion
+  and stands still for the rest). A released false detection before a real contact is not one.
 - ``part travel``: a transient (free) body part was carried further than ``part_travel_m`` from
   where it stood: the standard's transient model is a free mass that recoils in the impact; a body
   part pushed that far is a person being dragged (its joints at the end of their range).
@@ -77,10 +79,13 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
         r = iso.region(p["body_region"])
         # the stiffer of the configured k and the region's own: a softer spring (or one typed in N/mm) lets the
         # arm sink deeper at the same force, and the body does not become softer with it
-        depth_limit = v.compression_factor * r.transient_N / max(p["stiffness_N_per_m"], r.stiffness_N_per_m)
+        k = max(p["stiffness_N_per_m"], r.stiffness_N_per_m)
+        depth_limit = v.compression_factor * r.transient_N / k
         if p["max_penetration_m"] > depth_limit:
+            which = "" if k == p["stiffness_N_per_m"] else (
+                f", k = {k:g} N/m the {r.name}'s Annex A value, stiffer than the configured {p['stiffness_N_per_m']:g}")
             reasons.append(f"penetration: {1000 * p['max_penetration_m']:.1f} mm into {p['name']} ({r.name}), deeper "
-                           f"than {v.compression_factor:g} x F_T / k = {1000 * depth_limit:.1f} mm")
+                           f"than {v.compression_factor:g} x F_T / k = {1000 * depth_limit:.1f} mm{which}")
         if p["mount"] == "transient" and p["max_displacement_m"] > v.part_travel_m:
             reasons.append(f"part travel: {p['name']} ({r.name}, transient) carried {p['max_displacement_m']:.2f} m, "
                            f"further than {v.part_travel_m:g} m")
@@ -88,17 +93,24 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
 
 
 def _false_alarm(cfg, rec) -> str | None:
-    """The reason of a run whose collision detection fired before anything was touched and whose task then
-    never reached its end (the freeze held it): its verdict, "no contact", would be that of a motion it never ran."""
-    if "detected" not in rec or cfg.trajectory is None or rec.length == 0:
+    """The reason of a run whose task's time stood still from some step to the run's end (a reaction's stop that
+    did not release) short of T_f, after a collision detection, with nothing touched up to that step: its
+    verdict, "no contact", would be that of a motion it never ran. Only the stop that lasts counts: a false
+    detection that was released (freeze-release) and a later real contact that stopped the task is no false
+    alarm."""
+    if "detected" not in rec or cfg.trajectory is None or rec.length < 2:
         return None
-    detected = np.flatnonzero(rec["detected"] > 0)
-    if detected.size == 0:
+    t_interp = np.asarray(rec["t_interp"])
+    if t_interp[-1] >= cfg.trajectory.t_final - 0.5 * cfg.timestep:
         return None
-    k = int(detected[0])
-    touched = np.flatnonzero(rec["n_contacts"] > 0)
-    reached = float(rec["t_interp"][-1])
-    if (touched.size and touched[0] <= k) or reached >= cfg.trajectory.t_final - 0.5 * cfg.timestep:
+    moved = np.flatnonzero(np.diff(t_interp) > 0)
+    stop = int(moved[-1]) + 1 if moved.size else 0  # the task's time stands still from this step on
+    if stop >= rec.length - 1:  # it moved to the run's last step: a run shorter than its task, not a stop
         return None
-    return (f"false alarm: a collision was detected at {float(rec['t'][k]):.3f} s with nothing touched, and the task "
-            f"stopped at {reached:.3f} s of its {cfg.trajectory.t_final:.3f} s: the motion under test was not run")
+    detected = np.flatnonzero(rec["detected"][:stop + 1] > 0)
+    touched = np.flatnonzero(rec["n_contacts"][:stop + 1] > 0)
+    if detected.size == 0 or touched.size:
+        return None
+    return (f"false alarm: a collision was detected at {float(rec['t'][detected[-1]]):.3f} s with nothing touched, "
+            f"and the task stopped at {float(t_interp[-1]):.3f} s of its {cfg.trajectory.t_final:.3f} s: the motion "
+            "under test was not run")

@@ -77,9 +77,10 @@ def check(scenario) -> None:
     mujoco.mj_kinematics(plant.model, data)
     for name, dist, reach in out_of_reach(scenario, data):
         where = "wall" if name == WALL_NAME else f"body.{name}"
-        log.warning("%s.pos: the part is %.3g m from the arm's first joint, more than %g x its reach (%.2f m): no "
-                    "motion of the arm can touch it, and its verdict will be \"no contact\" (positions are in m; "
-                    "one in mm is 1000x too far)", where, dist, FAR_OUT, reach)
+        log.warning("%s.pos: the part is %.3g m from the arm's first joint, more than %g x a bound on how far any "
+                    "arm point can be from a joint axis (%.2f m): no motion of the arm can touch it, and its verdict "
+                    "will be \"no contact\" (positions are in m; one in mm is 1000x too far)", where, dist, FAR_OUT,
+                    reach)
     for part in scenario.wall.parts:
         found = overlaps(plant.model, data, part.geom, tuple(p.geom for p in scenario.wall.parts))
         if not found:

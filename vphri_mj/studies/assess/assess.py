@@ -234,9 +234,9 @@ def check(cfg, cases, lo, hi, tol, parts=None) -> None:
     for c in cases:
         if c not in CASES:
             raise ConfigError(f"assess.cases: {c!r} is not one of {', '.join(CASES)}")
-    lo, hi, tol = check_bracket(lo, hi, tol, where="assess")
-    if lo <= 0:
+    if isinstance(lo, (int, float)) and lo <= 0:  # before the bracket's own "at least 0": a scale must move
         raise ConfigError(f"assess.lo (--lo): a speed scale above 0 (a segment at 0 never moves), got {lo!r}")
+    lo, hi, tol = check_bracket(lo, hi, tol, where="assess")
     if hi > 1.0:  # a scale is the fraction of the rated joint speeds and accelerations a segment runs at
         raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} (a segment's speed scale is the fraction of "
                           "the joints' rated speeds and accelerations it runs at; 1 runs them at their ratings)")

@@ -109,6 +109,8 @@ def verdict_of(result) -> dict:
     end = float(result["t_interp"][-1])
     unrun = [i for i, (a, _, _) in enumerate(win) if end < a]
     if unrun:
+        if safe:  # safe as far as it went: not the whole task
+            why = why.replace("safe by construction:", "safe by construction for the segments it ran:", 1)
         why += (f"; in this re-run of recommended.toml the task stopped at {end:.3f} s of its time (a reaction's stop "
                 f"that did not release), so segments {', '.join(map(str, unrun))} are not run in this case")
     return {"safe": safe, "valid": s.get("valid"), "within_limits": s.get("within_limits"), "verdict": why,
