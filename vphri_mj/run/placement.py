@@ -74,13 +74,6 @@ def check(scenario) -> None:
     plant = scenario.plant
     data = mujoco.MjData(plant.model)
     data.qpos[plant.qpos_idx] = cfg.trajectory.q0
-    mujoco.mj_kinematics(plant.model, data)
-    for name, dist, reach in out_of_reach(scenario, data):
-        where = "wall" if name == WALL_NAME else f"body.{name}"
-        log.warning("%s.pos: the part is %.3g m from the arm's first joint, more than %g x a bound on how far any "
-                    "arm point can be from a joint axis (%.2f m): no motion of the arm can touch it, and its verdict "
-                    "will be \"no contact\" (positions are in m; one in mm is 1000x too far)", where, dist, FAR_OUT,
-                    reach)
     for part in scenario.wall.parts:
         found = overlaps(plant.model, data, part.geom, tuple(p.geom for p in scenario.wall.parts))
         if not found:
@@ -104,3 +97,9 @@ def check(scenario) -> None:
                           f"{list(p.size)}) cannot start this scenario: " + "; ".join(problems)
                           + ". A collision scenario starts out of contact: move it or change trajectory.q0 "
                           "(`vphri frame SCENARIO` shows the start), or pass --force to run it anyway")
+    for name, dist, reach in out_of_reach(scenario, data):  # overlaps() computed the kinematics at q0
+        where = "wall" if name == WALL_NAME else f"body.{name}"
+        log.warning("%s.pos: the part is %.3g m from the arm's first joint, more than %g x a bound on how far any "
+                    "arm point can be from a joint axis (%.2f m): no motion of the arm can touch it, and its verdict "
+                    "will be \"no contact\" (positions are in m; one in mm is 1000x too far)", where, dist, FAR_OUT,
+                    reach)

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .contact import DISTMAX, penetration_bound
+from .contact import geom_bound, geom_depth, penetration_bound
 from .jit import jit
-from .mjc import mj_geomDistance, mj_kinematics
+from .mjc import mj_kinematics
 
 #: What of MuJoCo's state a checkpoint holds: all of it (mjtState's union for integration).
 SPEC = int(mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -149,26 +149,22 @@ def last_reach(xpos, zaxis, half_len, radius, travel, center, rot, half, margin)
 
 
 @jit
-def touch_step(mp, dp, qpos, qpos_idx, geom_xpos, geom_xmat, q, k0, k1, step, arm_geoms, half_len, radius, cover,
-               part_geoms, halves, fromto):
+def touch_step(mp, dp, qpos, qpos_idx, geom_xpos, geom_xmat, q, k0, k1, step, walls, fromto):
     """The first step k of k0, k0 + step, ... (k1 excluded) at which contact.eq13 finds a contact at the arm's
     pose q[k] (mj_kinematics with qpos[qpos_idx] = q[k]; the rest of the data as given: the body parts where
-    the run has them), or -1 if at none. eq13's test, the same functions on the same values: an arm geom whose
-    broad-phase bound (penetration_bound, its cover's thickness on its radius) is positive and whose cover
-    reaches deeper than MuJoCo's distance (cover - mj_geomDistance > 0) touches the part."""
+    the run has them), or -1 if at none. `walls`: the run's contact Params. eq13's own test, the same
+    functions: an arm geom whose broad-phase bound is positive (contact.geom_bound) and whose surface is
+    inside the part (contact.geom_depth > 0) touches it."""
     k = k0
     while k != k1:
         for j in range(qpos_idx.shape[0]):
             qpos[qpos_idx[j]] = q[k, j]
         mj_kinematics(mp, dp)
-        for b in range(part_geoms.shape[0]):
-            pg = part_geoms[b]
-            for i in range(arm_geoms.shape[0]):
-                g = arm_geoms[i]
-                xm = geom_xmat[g]
-                bound = penetration_bound(geom_xpos[g], (xm[2], xm[5], xm[8]), half_len[i], radius[i] + cover[i],
-                                          geom_xpos[pg], geom_xmat[pg], halves[b])
-                if bound > 0.0 and cover[i] - mj_geomDistance(mp, dp, g, pg, DISTMAX, fromto.ctypes.data) > 0.0:
+        for b in range(walls.part_geom.shape[0]):
+            pg = walls.part_geom[b]
+            for i in range(walls.arm_geoms.shape[0]):
+                if geom_bound(walls, i, geom_xpos, geom_xmat, geom_xpos[pg], geom_xmat[pg], walls.half[b]) > 0.0 \
+                        and geom_depth(walls, i, mp, dp, pg, fromto) > 0.0:
                     return k
         k += step
     return -1

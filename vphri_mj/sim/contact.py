@@ -129,6 +129,24 @@ CARRIED = ("xc", "xk", "plate", "qfrc")
 
 
 @jit(inline=True)
+def geom_bound(p, i, geom_xpos, geom_xmat, center, rot, half):
+    """Broad phase: an upper bound on how deep arm geom i reaches into a body part's box (center, rot: row-major
+    9, half): penetration_bound of its bounding capsule, its cover's thickness on its radius (a covered
+    surface meets the part that much earlier); <= 0: it cannot touch it."""
+    g = p.arm_geoms[i]
+    xm = geom_xmat[g]
+    return penetration_bound(geom_xpos[g], (xm[2], xm[5], xm[8]), p.half_len[i], p.radius[i] + p.cover[i, 0],
+                             center, rot, half)
+
+
+@jit(inline=True)
+def geom_depth(p, i, mp, dp, pg, fromto):
+    """Narrow phase: how deep arm geom i's (covered) surface is in the part's geom pg, its cover's thickness
+    minus MuJoCo's distance (mj_geomDistance, its witness points into `fromto`); > 0: in contact."""
+    return p.cover[i, 0] - mj_geomDistance(mp, dp, p.arm_geoms[i], pg, DISTMAX, fromto.ctypes.data)
+
+
+@jit(inline=True)
 def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, normal, jtf, force_norm,
          penetration, n_contacts, contact_body, parts):
     """Eq. 13 at each body part's deepest arm point; J^T F into qfrc_applied (Eq. 12), and -J_H^T F on a
@@ -184,10 +202,7 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
             if clear[i] > 0.0:
                 bound[i] = -clear[i]
                 continue
-            g = p.arm_geoms[i]
-            xm = geom_xmat[g]
-            bound[i] = penetration_bound(geom_xpos[g], (xm[2], xm[5], xm[8]), p.half_len[i],
-                                         p.radius[i] + p.cover[i, 0], s.center, s.rot, half)
+            bound[i] = geom_bound(p, i, geom_xpos, geom_xmat, s.center, s.rot, half)
             clear[i] = -bound[i] if bound[i] < 0.0 else 0.0
         deepest, best_geom = 0.0, -1
         while bound.shape[0] > 0:
@@ -195,9 +210,9 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
             if bound[i] <= deepest:
                 break
             bound[i] = -1.0
-            dist = mj_geomDistance(mp, dp, p.arm_geoms[i], pg, DISTMAX, s.fromto.ctypes.data)
-            if p.cover[i, 0] - dist > deepest:
-                deepest, best_geom = p.cover[i, 0] - dist, i
+            depth = geom_depth(p, i, mp, dp, pg, s.fromto)
+            if depth > deepest:
+                deepest, best_geom = depth, i
                 K.copy(s.fromto, s.best)
         if best_geom < 0:
             if p.pad[b, 3] > 0.0 and (s.plate[b, 0] != 0.0 or s.plate[b, 1] != 0.0):  # a plate swings back

@@ -160,9 +160,8 @@ class FreeMotion:
         self.samples = np.arange(0, self.n_steps, sample)
         self.xpos = np.zeros((self.samples.size, geoms.size, 3))
         self.zaxis = np.zeros_like(self.xpos)
-        q = rec["q"]
         for i, k in enumerate(self.samples):
-            scratch.qpos[qpos_idx] = q[k]
+            scratch.qpos[qpos_idx] = self.q[k]
             mujoco.mj_kinematics(model, scratch)
             self.xpos[i] = scratch.geom_xpos[geoms]
             self.zaxis[i] = scratch.geom_xmat[geoms][:, [2, 5, 8]]
@@ -201,14 +200,11 @@ class FreeMotion:
         """checkpoint.touch_step for a run (its Scenario in its initial state) at the free run's poses: scan(k0, k1,
         step) -> the first step of k0, k0 + step, .. (k1 excluded) at which it touches one of its parts, or -1."""
         model, data, walls = sc.plant.model, copy.copy(sc.plant.data), sc.components.wall[0]  # its parts as placed
-        cover = np.ascontiguousarray(walls.cover[:, 0]) if walls.cover.shape[0] == walls.radius.size else \
-            np.zeros(walls.radius.size)
         fromto = np.zeros(6)
 
         def scan(k0: int, k1: int, step: int) -> int:
             return int(snapshot.touch_step(address(model), address(data), data.qpos, self.qpos_idx, data.geom_xpos,
-                                           data.geom_xmat, self.q, k0, k1, step, walls.arm_geoms, walls.half_len,
-                                           walls.radius, cover, walls.part_geom, walls.half, fromto))
+                                           data.geom_xmat, self.q, k0, k1, step, walls, fromto))
         return scan
 
     def first_contact(self, sc: Scenario) -> tuple[int, bool]:
