@@ -170,13 +170,15 @@ NO_TOLERANCE = dict(joint_speed_tolerance_deg_s=0.0, tcp_speed_tolerance_mm_s=0.
 
 
 def contact_run(**keys):
-    """paper-A to 1.5 s (its contact at 1.08 s), ideal sensors, the safety system on with `keys`: (scenario, result)."""
+    """paper-A to 1.5 s (its contact at 1.08 s), ideal sensors, the safety system on with `keys`: (scenario, result).
+    The path control off: these runs test each function's trip, not the slowing that keeps it (test_path_control)."""
     from vphri_mj.run.simulate import Scenario
 
     cfg = vphri_mj.load_scenario("paper-A")
     cfg = dataclasses.replace(cfg, duration=1.5, sensors=dataclasses.replace(cfg.sensors, resolution=0.0),
-                              safety=SafetyConfig(enabled=True, **{**OFF, "joint_speed_limit_deg_s": 1e4,
-                                                                   **NO_TOLERANCE, **keys}))
+                              safety=SafetyConfig(enabled=True, **{"path_control": False, **OFF,
+                                                                   "joint_speed_limit_deg_s": 1e4, **NO_TOLERANCE,
+                                                                   **keys}))
     sc = Scenario(cfg)
     return sc, sc.run()[0]
 

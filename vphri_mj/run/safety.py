@@ -41,7 +41,22 @@ def component(plant: Plant, cfg) -> tuple:
     return safety.build(plant.model, plant.data, plant.dof_idx, site, joint_speed, limits, delays, s.stop_category,
                         cfg.robot.payload_kg, torque, damping, damping / inertia,
                         np.maximum(torque - gravity, 0.0) / inertia, np.asarray(s.controlled_stop_deceleration_rad_s2),
-                        dt, hold_torque=2.0 * plant.torque_limit)
+                        dt, hold_torque=2.0 * plant.torque_limit, **govern_targets(s, plant.n))
+
+
+def govern_targets(s, n: int) -> dict:
+    """The path control's targets (sim/pathcontrol.py) of the resolved [safety] `s`: each governed limit times
+    path_control_fraction, in SI units, inf for a function not governed (or its limit "off")."""
+    joint, limits = np.full(n, np.inf), np.full(3, np.inf)
+    on = set(s.path_control_functions) if s.path_control else set()
+    x = s.path_control_fraction
+    if "joint_speed" in on:
+        joint = x * np.radians(np.asarray(s.joint_speed_limit_deg_s, float))
+    for i, (name, key) in enumerate((("tcp_speed", "tcp_speed_limit_mm_s"), ("stopping_time", "stopping_time_limit_ms"),
+                                     ("stopping_distance", "stopping_distance_limit_mm"))):
+        if name in on:
+            limits[i] = threshold(getattr(s, key), 0.0, 1e-3 * x)
+    return {"govern_joint": joint, "govern_limits": limits}
 
 
 def _rated_payload(cfg) -> float:

@@ -27,6 +27,14 @@ STOP_CATEGORIES = (0, 1, 2)
 LIMITS = ("tcp_speed_limit_mm_s", "tcp_force_limit_N", "momentum_limit_kg_m_s", "power_limit_W",
           "stopping_time_limit_ms", "stopping_distance_limit_mm")
 OFF = "off"
+#: The functions the controller's path control may keep by slowing the motion (sim/pathcontrol.py), and those it
+#: keeps by default: the TCP speed (UR3/CB3 user manual v3.10, 2.3: path control "decreases speed" before a
+#: limit; UR5/CB3 user manual v3.4.5, 10.4) and the e-Series's stopping time and distance ("dynamically reduce the
+#: speed", the e-Series user manuals' "Configurable Safety Functions"). The joint speed (UR5/CB3 v3.4.5, 10.11:
+#: "automatically adjusted") is available, not default: a task's timing already keeps each joint within its
+#: rated speed, the factory joint speed limit.
+PATH_CONTROL = ("joint_speed", "tcp_speed", "stopping_time", "stopping_distance")
+PATH_CONTROL_DEFAULT = ("tcp_speed", "stopping_time", "stopping_distance")
 
 
 def _limit(where: str, value):
@@ -57,6 +65,13 @@ class SafetyConfig:
         None, unit="ms", doc="the stop's predicted duration [ms] or \"off\"")
     stopping_distance_limit_mm: float | str | None = param(
         None, unit="mm", doc="the flange's predicted stopping travel [mm] or \"off\"")
+    path_control: bool = param(
+        True, doc="the controller slows the motion along its path to keep the governed limits (UR's path control)")
+    path_control_functions: tuple[str, ...] = param(
+        PATH_CONTROL_DEFAULT, doc="the limits it keeps: any of joint_speed, tcp_speed, stopping_time, "
+        "stopping_distance [-]")
+    path_control_fraction: float = param(
+        1.0, unit="1", doc="the fraction of each governed limit the commanded motion is kept at [1]")
     joint_speed_tolerance_deg_s: float = param(1.15, unit="deg/s", doc="the joint speed function's tolerance [deg/s]")
     tcp_speed_tolerance_mm_s: float = param(50.0, unit="mm/s", doc="the TCP speed function's tolerance [mm/s]")
     tcp_force_tolerance_N: float = param(25.0, unit="N", doc="the TCP force function's tolerance [N]")
@@ -88,6 +103,19 @@ class SafetyConfig:
             raise ConfigError(f"safety.stop_category: expected 0, 1 or 2 (IEC 60204-1: 0 power off and brakes, 1 a "
                               f"controlled stop then brakes, 2 a controlled stop held under power), got "
                               f"{self.stop_category!r}")
+        if not isinstance(self.path_control, bool):
+            raise ConfigError(f"safety.path_control: expected true or false, got {self.path_control!r}")
+        funcs = self.path_control_functions
+        if isinstance(funcs, str) or not all(isinstance(f, str) for f in funcs) or len(set(funcs)) != len(funcs):
+            raise ConfigError(f"safety.path_control_functions: expected a list of distinct names, got {funcs!r}")
+        for f in funcs:
+            if f not in PATH_CONTROL:
+                raise ConfigError(f"safety.path_control_functions: {f!r} is no function the path control keeps "
+                                  f"(allowed: {', '.join(PATH_CONTROL)})")
+        object.__setattr__(self, "path_control_functions", tuple(funcs))
+        object.__setattr__(self, "path_control_fraction", number("safety.path_control_fraction",
+                                                                 self.path_control_fraction, lo=0.0, hi=1.0,
+                                                                 lo_open=True))
         if self.joint_speed_limit_deg_s is not None:
             object.__setattr__(self, "joint_speed_limit_deg_s", vector("safety.joint_speed_limit_deg_s",
                                                                      self.joint_speed_limit_deg_s, positive=True))

@@ -17,7 +17,8 @@ component's step, reading and writing the named signals of recorder.Signals:
     controller.saturate           the motor's limits                      -> cmd_sat
     estimators.estimate           tau_meas, tau_ext (Eq. 15 or observer), g (Eq. 18), detection (Eq. 17)
     trajectory.advance            the clocks, given the detection
-    safety.monitor                the robot's safety functions; a stop issued after a violation's delay
+    safety.monitor                the robot's safety functions; a stop issued after a violation's delay;
+                                  the path control's speed override of the trajectory's next step
     spring.transmit               rotor (Eq. 9); joint torque F (B) or tau_m (A), saturated -> jt
     safety.actuate                a Category 0 stop: torque cut, brakes on (Category 1 once decelerated)
     plant.actuate                 jt into the actuators; estimators.remember (jt for the observer)
@@ -89,6 +90,7 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff
         spring.sample(sp_p, sp_s, sig.q_true, sig.qd_true, sig.theta_k, sig.theta_dot_k)
         sensors.step(se_p, se_s, sig.q_true, sig.qd_true, sig.qacc_true, sig.q, sig.qd, sig.qdd)
         spring.deflect(sp_p, sp_s, sig.q, sig.qd, ct_s.d_load, sig.defl, sig.K, sig.spring)
+        rate = 0.0  # the trajectory's rate this step (the path control's input; 0 under a program)
         if program.active:
             for i in range(sig.tau_m.shape[0]):
                 sig.tau_m[i] = program.tau[k, i]
@@ -114,7 +116,7 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff
                 detected = False
             sig.detected[0] = 1.0 if detected else 0.0
             trajectory.advance(tr_p, tr_s, detected)
-        safety.monitor(sa_p, sa_s, k, mp, dp, sig.qd, sig.tau_ext, sig.q_d, sig.qd_d, sig.safety)
+        safety.monitor(sa_p, sa_s, k, mp, dp, sig.qd, sig.tau_ext, sig.q_d, sig.qd_d, rate, tr_s.override, sig.safety)
         spring.transmit(sp_p, sp_s, sig.tau_m, sig.cmd_sat, sig.spring, sig.jt, sig.sat)
         safety.actuate(sa_p, sa_s, k, sig.q_true, sig.qd_true, sig.jt, sig.sat, sp_s.theta, sp_s.theta_dot)
         plant.actuate(joints, views, sig.jt)

@@ -16,6 +16,8 @@ system", gives the sources and the model):
 
 A function passes its limit when its value exceeds limit + tolerance (the manuals' tolerances); the stop is
 issued the function's detection delay later (the manuals' worst-case detection times, taken as a latency).
+Before that, the controller's path control (sim/pathcontrol.py, `govern`) keeps the governed functions at
+their limits by a speed override of the trajectory's time: a stop is for a limit the arm passes anyway.
 The stop:
 
     Category 0  the motor torque cut (the joint torque 0) and each joint braked: a Coulomb torque T_b (the
@@ -45,6 +47,7 @@ import numpy as np
 from .codes import SafetyFunction, SafetyPhase
 from .jit import jit
 from .mjc import mj_jac
+from .pathcontrol import extent, override
 
 # The codes as plain numbers (numba compares and stores floats; an IntEnum does not cast to float).
 RUNNING, DETECTING, STOPPING, STOPPED = (float(c) for c in SafetyPhase)
@@ -97,6 +100,8 @@ class Params(NamedTuple):
     base_solimp: np.ndarray
     dof_solref: np.ndarray  # views of MjModel.dof_solref and dof_solimp (set every step)
     dof_solimp: np.ndarray
+    govern_joint: np.ndarray  # per joint: the path control's joint speed target [rad/s] (inf: not governed)
+    govern_limits: np.ndarray  # (3,) its TCP speed [m/s], stopping time [s], stopping distance [m] targets (inf: not)
 
 
 class State(NamedTuple):
@@ -116,6 +121,7 @@ class State(NamedTuple):
     m: np.ndarray  # (3, 3) scratch: Cramer's matrices
     b: np.ndarray  # (3,) scratch: J_p tau_ext
     phi: np.ndarray  # (n,) scratch: the predicted stopping angles [rad]
+    unit: np.ndarray  # (n,) scratch: the desired joint velocity at full speed [rad/s]
 
 
 def disabled(n: int, nv: int) -> tuple[Params, State]:
@@ -124,13 +130,13 @@ def disabled(n: int, nv: int) -> tuple[Params, State]:
     i = np.zeros(0, np.int64)
     return (Params(0, 0, 1.0, np.full(n, np.inf), np.full(8, np.inf), np.zeros(8, np.int64), i, 0, 0, e, i,
                    np.zeros(0), e, i, np.zeros((0, 6)), e, 0.0, z, z, z, z, z, z, z, z, z, z, np.zeros((n, 2)),
-                   np.zeros((n, 5)), np.zeros((n, 2)), np.zeros((n, 5))),
+                   np.zeros((n, 5)), np.zeros((n, 2)), np.zeros((n, 5)), np.full(n, np.inf), np.full(3, np.inf)),
             new_state(n, nv))
 
 
 def build(model, data, dof_idx, site: int, joint_speed, limits, delay_steps, category: int, payload: float,
           brake_torque, brake_damping, pred_rate, pred_decel, decel, dt: float,
-          hold_torque=None) -> tuple[Params, State]:
+          hold_torque=None, govern_joint=None, govern_limits=None) -> tuple[Params, State]:
     """The enabled component: thresholds (limit + tolerance, SI units, inf for off) per joint and by
     SafetyFunction code (`limits`, `delay_steps`: arrays of 8), the stop and its brake; the arm's moving bodies
     are those below the robot's first joint."""
@@ -158,8 +164,11 @@ def build(model, data, dof_idx, site: int, joint_speed, limits, delay_steps, cat
         pred_decel=f(pred_decel), decel=f(decel), base_damping=f(model.dof_damping[dof_idx]),
         base_friction=f(model.dof_frictionloss[dof_idx]), dof_damping=model.dof_damping,
         dof_friction=model.dof_frictionloss, base_solref=f(model.dof_solref[dof_idx]),
-        base_solimp=f(model.dof_solimp[dof_idx]), dof_solref=model.dof_solref, dof_solimp=model.dof_solimp)
-    if params.joint_speed.shape != (n,) or params.limits.shape != (8,) or params.delay.shape != (8,):
+        base_solimp=f(model.dof_solimp[dof_idx]), dof_solref=model.dof_solref, dof_solimp=model.dof_solimp,
+        govern_joint=f(np.full(n, np.inf) if govern_joint is None else govern_joint),
+        govern_limits=f(np.full(3, np.inf) if govern_limits is None else govern_limits))
+    if params.joint_speed.shape != (n,) or params.limits.shape != (8,) or params.delay.shape != (8,) or \
+            params.govern_joint.shape != (n,) or params.govern_limits.shape != (3,):
         raise ValueError("safety.build: one joint speed per joint, limits and delays by function code (8)")
     return params, new_state(n, model.nv)
 
@@ -169,7 +178,7 @@ def new_state(n: int, nv: int) -> State:
     return State(phase=one(RUNNING), function=one(NONE), value=one(0.0), joint=one(-1),
                  issue_step=one(-1), start=one(-1), q0=np.zeros(n), v0=np.zeros(n), t_dec=one(0.0),
                  jacp=np.zeros((3, nv)), point=np.zeros(3), velocity=np.zeros(3), a=np.zeros((3, 3)),
-                 m=np.zeros((3, 3)), b=np.zeros(3), phi=np.zeros(n))
+                 m=np.zeros((3, 3)), b=np.zeros(3), phi=np.zeros(n), unit=np.zeros(n))
 
 
 @jit(inline=True)
@@ -184,25 +193,12 @@ def violate(s, k, code, value, joint, delay):
         s.issue_step[0] = k + delay
 
 
-@jit
-def brake_prediction(rate, decel, w):
-    """Time and angle to rest from |w| under I w' = -c w - F, lambda = c / I, f = F / I:
-    T = ln(1 + lambda w / f) / lambda, D = (w - f T) / lambda (lambda -> 0: w / f, w^2 / (2 f))."""
-    if w <= 0.0:
-        return 0.0, 0.0
-    if decel <= 0.0:
-        return np.inf, np.inf
-    if rate * w < 1e-6 * decel:
-        return w / decel, 0.5 * w * w / decel
-    t = math.log1p(rate * w / decel) / rate
-    return t, (w - decel * t) / rate
-
-
 @jit(inline=True)
-def monitor(p, s, k, mp, dp, qd, tau_ext, q_d, qd_d, out):
-    """Every function evaluated at step k from the sensed speeds qd and the estimate tau_ext; a stop issued
-    when a violation's delay has passed (then Category 1/2 take the desired state q_d, qd_d they decelerate);
-    the phase advanced to STOPPED at rest. Writes the signal block `out`."""
+def monitor(p, s, k, mp, dp, qd, tau_ext, q_d, qd_d, rate, ov, out):
+    """Every function evaluated at step k from the sensed speeds qd and the estimate tau_ext; the path
+    control's override `ov` of the next step (govern, from qd_d at this step's `rate`); a stop issued when a
+    violation's delay has passed (then Category 1/2 take the desired state q_d, qd_d they decelerate); the phase
+    advanced to STOPPED at rest. Writes the signal block `out`."""
     if not p.enabled:
         return
     n = qd.shape[0]
@@ -237,9 +233,11 @@ def monitor(p, s, k, mp, dp, qd, tau_ext, q_d, qd_d, out):
             violate(s, k, POWER, power, -1, p.delay[POWER])
         if p.limits[STOPPING_TIME] < np.inf or p.limits[STOPPING_DISTANCE] < np.inf:
             predict(p, s, k, qd)
+        govern(p, s, qd_d, rate, ov)
         if s.phase[0] == DETECTING and k >= s.issue_step[0]:
             issue(p, s, k, q_d, qd_d)
     elif s.phase[0] == STOPPING:
+        ov[1] = 0.0
         rest = True
         for i in range(n):
             if abs(qd[i]) >= AT_REST:
@@ -315,30 +313,26 @@ def momentum(p, flange_speed):
 @jit
 def predict(p, s, k, qd):
     """The stopping time and distance functions: the configured stop's prediction from the joint speeds."""
-    n = qd.shape[0]
-    t_max = 0.0
-    phi = s.phi
-    if p.category == 0:
-        for i in range(n):
-            t, d = brake_prediction(p.pred_rate[i], p.pred_decel[i], abs(qd[i]))
-            t_max = max(t_max, t)
-            phi[i] = d if qd[i] >= 0.0 else -d
-    else:
-        for i in range(n):
-            t_max = max(t_max, abs(qd[i]) / p.decel[i])
-        for i in range(n):
-            phi[i] = 0.5 * qd[i] * t_max
+    t_max, dist = extent(p.category, p.pred_rate, p.pred_decel, p.decel, qd, 1.0, s.jacp, p.dof_idx, s.phi)
     if t_max > p.limits[STOPPING_TIME]:
         violate(s, k, STOPPING_TIME, t_max, -1, p.delay[STOPPING_TIME])
-    d2 = 0.0
-    for c in range(3):
-        v = 0.0
-        for i in range(n):
-            v += s.jacp[c, p.dof_idx[i]] * phi[i]
-        d2 += v * v
-    dist = math.sqrt(d2)
     if dist > p.limits[STOPPING_DISTANCE]:
         violate(s, k, STOPPING_DISTANCE, dist, -1, p.delay[STOPPING_DISTANCE])
+
+
+@jit(inline=True)
+def govern(p, s, qd_d, rate, ov):
+    """The path control (sim/pathcontrol.py): the speed override `ov` = (s, ds/dt) of the trajectory's next
+    step, from this step's desired velocity at full speed, qd_d / rate; kept while frozen (rate 0)."""
+    if rate <= 0.0:
+        ov[1] = 0.0
+        return
+    for i in range(qd_d.shape[0]):
+        s.unit[i] = qd_d[i] / rate
+    new = override(p.govern_joint, p.govern_limits[0], p.govern_limits[1], p.govern_limits[2], p.category, p.pred_rate,
+                   p.pred_decel, p.decel, s.unit, s.jacp, p.dof_idx, s.phi)
+    ov[1] = (new - ov[0]) / p.dt
+    ov[0] = new
 
 
 @jit(inline=True)

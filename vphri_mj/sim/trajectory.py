@@ -13,6 +13,12 @@ exact: t_i2 counts every step (Eq. 19); t_i1 counts only steps with fs = 1 (Eq. 
 T_f. The interpolation time is t_i2 while they agree and t_i1 once they differ. Whether a
 detection stops t_i1 for good, for a while, or never is the reaction's (codes.Reaction).
 
+The speed override (the robot's path control, sim/pathcontrol.py, sets it): a step with fs = 1 advances the
+interpolation time by s dt instead of dt, s in (0, 1] (``override``: s and ds/dt); the time it lost (``lag``,
+in steps) is subtracted from the selected clock, the rate is fs s (the desired speed s qd, the acceleration
+s^2 qdd + ds/dt qd / s), and the task ends when the interpolation time reaches T_f. With s = 1 throughout (no
+path control) the lag stays exactly 0 and every number is the unscaled clocks'.
+
 A task (vphri_mj.robots.task) is several such polynomials rest to rest, segment i from its start time
 for its duration, holding its end in between (a dwell); a joint-space scenario is one segment from
 0 s. The clocks below run on the whole piecewise time, so the freeze acts on the task's time.
@@ -72,6 +78,8 @@ class State(NamedTuple):
     fs: np.ndarray  # this step's fs (Eq. 16)
     latched: np.ndarray  # 1 from a detection until a release (or for good)
     quiet: np.ndarray  # freeze-release: steps since the last detection
+    lag: np.ndarray  # the interpolation time the speed override took [steps] (1 value, float)
+    override: np.ndarray  # the speed override s [1] and its rate ds/dt [1/s] (2 values): set by the path control
 
 
 def build(q0, qf, t_final: float, order: int, dt: float, reaction: str = "freeze",
@@ -93,7 +101,8 @@ def build_segments(starts, durations, q0, delta, order: int, dt: float, reaction
                     dt=float(dt), n_final=int(round(t_final / dt)), hold=int(round(release_hold / dt)),
                     reaction=int(REACTIONS[reaction]))
     one = lambda v: np.full(1, v, dtype=np.int64)  # noqa: E731
-    return params, State(n1=one(0), n2=one(0), fs=one(1), latched=one(0), quiet=one(0))
+    return params, State(n1=one(0), n2=one(0), fs=one(1), latched=one(0), quiet=one(0), lag=np.zeros(1),
+                         override=np.array([1.0, 0.0]))
 
 
 class Segments(NamedTuple):
@@ -112,10 +121,12 @@ class Segments(NamedTuple):
 
 @jit
 def interpolation_time(p, s):
-    """(interpolation time [s], rate): t_i2 while t_i1 = t_i2, else t_i1; rate 0 once frozen or at T_f."""
+    """(interpolation time [s], rate): t_i2 while t_i1 = t_i2, else t_i1, less the override's lag; rate fs s,
+    0 once frozen or at T_f."""
     n = s.n2[0] if s.n1[0] == s.n2[0] else s.n1[0]
-    rate = float(s.fs[0]) if s.n1[0] < p.n_final else 0.0
-    return n * p.dt, rate
+    e = n - s.lag[0]
+    rate = float(s.fs[0]) * s.override[0] if e < p.n_final else 0.0
+    return e * p.dt, rate
 
 
 @jit(inline=True)
@@ -124,6 +135,9 @@ def desired(p, s, t_i1, t_i2, t_interp, q_d, qd_d, qdd_d):
     t_i, rate = interpolation_time(p, s)
     t_i1[0], t_i2[0], t_interp[0] = s.n1[0] * p.dt, s.n2[0] * p.dt, t_i
     K.piecewise(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
+    if s.override[1] != 0.0 and rate > 0.0:  # a changing override: d/dt (s u) = s^2 u' + (ds/dt) u
+        for i in range(qd_d.shape[0]):
+            qdd_d[i] += s.override[1] * qd_d[i] / s.override[0]
     return t_i, rate
 
 
@@ -146,7 +160,11 @@ def advance(p, s, detected):
             s.latched[0] = 1
         fs = 0 if s.latched[0] else 1
     s.fs[0] = fs
-    s.n1[0] = min(s.n1[0] + fs, p.n_final)
+    if s.n1[0] - s.lag[0] < p.n_final:  # the override's lost time: the task ends at T_f of interpolation time
+        s.n1[0] += fs
+        s.lag[0] += fs * (1.0 - s.override[0])
+        if s.n1[0] - s.lag[0] > p.n_final:
+            s.lag[0] = s.n1[0] - p.n_final
     s.n2[0] = min(s.n2[0] + 1, p.n_final)
 
 
