@@ -47,6 +47,21 @@ def unslowed():
     return task_run(tcp_speed_limit_mm_s="off")
 
 
+def test_paper_a_s_approach_runs_at_a_tcp_speed_limit_under_its_peak():
+    """The fast tier's check: paper-A's motion to its hit, a TCP speed limit at 0.7 x its peak with the published
+    50 mm/s tolerance: the flange runs at the limit (within 2 %), no stop; without path control it stops."""
+    sc, free = contact_run()
+    peak = functions_by_hand(sc, free.recording)["TCP speed"].max()
+    keys = dict(tcp_speed_limit_mm_s=1000 * 0.7 * peak, tcp_speed_tolerance_mm_s=50.0)
+    sc, r = contact_run(path_control=True, **keys)
+    assert r.summary()["safety_stops"] == []
+    seen = functions_by_hand(sc, r.recording)["TCP speed"].max()
+    assert abs(seen - 0.7 * peak) < 0.02 * 0.7 * peak
+    _, stopped = contact_run(**keys)
+    assert stopped.summary()["safety_stops"][0]["function"] == "TCP speed"
+
+
+@pytest.mark.slow
 def test_a_task_commanded_above_the_tcp_speed_limit_runs_at_the_limit_on_its_path(unslowed):
     """Commanded at up to 1.8x the limit, the task runs with its flange at the limit within the function's 50 mm/s
     tolerance (measured: 301 mm/s), without a stop; its desired state at each interpolation time is the path's own
@@ -70,6 +85,7 @@ def test_a_task_commanded_above_the_tcp_speed_limit_runs_at_the_limit_on_its_pat
     assert stops and stops[0]["function"] == "TCP speed" and stops[0]["category"] == 0
 
 
+@pytest.mark.slow
 def test_a_fraction_of_the_limit_keeps_the_flange_there(unslowed):
     """path_control_fraction = 0.8: the flange runs at 0.8 x the limit (240 mm/s), no stop."""
     _, r, speed = task_run(tcp_speed_limit_mm_s=TCP_LIMIT, path_control_fraction=0.8)
