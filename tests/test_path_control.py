@@ -146,3 +146,33 @@ def test_the_paper_presets_say_they_run_without_a_safety_system():
     for name in papers:
         cfg = vphri_mj.preset(name)
         assert not cfg.safety.enabled and "no robot safety system" in cfg.description, name
+
+
+def test_the_override_is_the_largest_speed_within_every_target():
+    """sim/pathcontrol.override on numbers worked by hand: a flange moving at |J u| = 0.5 m/s against a 0.3 m/s
+    target gives 0.6; a joint target of 0.25 rad/s on u = 0.5 rad/s gives 0.5; a Category 1 stop predicted in
+    max |s u_i| / decel_i against a 50 ms target (u = 0.5 rad/s, 5 rad/s^2: 100 ms at full speed) gives 0.5 by
+    bisection; the Category 1 stopping distance (|J phi|, phi = s u t / 2 with t itself proportional to s) against a
+    quarter of its full-speed value gives 0.5; no target, or one within the 1e-6 deadband, gives exactly 1."""
+    from vphri_mj.sim import pathcontrol as P
+
+    n, inf = 2, np.inf
+    jac = np.zeros((3, n))
+    jac[0, 0] = 1.0  # the flange moves 1 m per rad of joint 0
+    dof, phi = np.arange(n), np.zeros(n)
+    u = np.array([0.5, 0.0])
+    free = np.full(n, inf)
+    zeros, decel = np.zeros(n), np.full(n, 5.0)
+
+    def s(joint=free, tcp=inf, time=inf, distance=inf, category=1):
+        return P.override(joint, tcp, time, distance, category, zeros, decel, decel, u, jac, dof, phi)
+
+    assert s() == 1.0
+    assert s(tcp=0.3) == pytest.approx(0.6, rel=1e-12)
+    assert s(joint=np.array([0.25, inf])) == pytest.approx(0.5, rel=1e-12)
+    assert s(time=0.05) == pytest.approx(0.5, abs=1e-9)
+    full = P.extent(1, zeros, decel, decel, u, 1.0, jac, dof, phi)[1]  # 0.5 * 0.5 * 0.1 = 0.025 m
+    assert full == pytest.approx(0.025, rel=1e-12)
+    assert s(distance=full / 4) == pytest.approx(0.5, abs=1e-9)
+    assert s(tcp=0.5 * (1 - 1e-7)) == 1.0  # within the deadband
+    assert s(tcp=0.3, joint=np.array([0.25, inf]), time=0.05) == pytest.approx(0.5, abs=1e-9)  # the lowest wins
