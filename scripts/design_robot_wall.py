@@ -201,7 +201,8 @@ def preset_toml(name: str, case: str, wall: parts.WallConfig, touch: float) -> s
         "# every value as in paper-A/B/B-physical unless said here. docs/paper-notes.md, \"Other robots: the",
         "# paper's collision\".",
         f'name = "{name}-{case}"',
-        f'description = "Paper scenario on the {name}, case {case}: {desc.format(R=name)}"',
+        f'description = "Paper scenario on the {name}, case {case}: {desc.format(R=name)}; no robot safety system '
+        '(the paper\'s idealised arm)"',
         f'case = "{case}"',
         ("duration = 2.0     # [s], the paper's plots end at T_f = 2 s" if tr.t_final == T_FINAL else
          f"duration = {tr.t_final}     # [s], T_f"),

@@ -140,9 +140,11 @@ def test_bad_path_control_keys_name_the_key_the_value_and_what_is_allowed(keys, 
 
 
 def test_the_paper_presets_say_they_run_without_a_safety_system():
-    """The paper's presets are the idealised arm: no safety system, and their descriptions say so."""
-    papers = [n for n in vphri_mj.preset_names() if n.startswith("paper-")]
-    assert len(papers) == 20
+    """The paper's presets, and the paper's collision on the other robots, are the idealised arm: no safety system,
+    and their descriptions say so."""
+    papers = [n for n in vphri_mj.preset_names() if n.startswith("paper-") or
+              vphri_mj.preset(n).description.startswith("Paper scenario on the")]
+    assert len(papers) == 33
     for name in papers:
         cfg = vphri_mj.preset(name)
         assert not cfg.safety.enabled and "no robot safety system" in cfg.description, name
