@@ -178,3 +178,15 @@ def test_the_override_is_the_largest_speed_within_every_target():
     assert s(distance=full / 4) == pytest.approx(0.5, abs=1e-9)
     assert s(tcp=0.5 * (1 - 1e-7)) == 1.0  # within the deadband
     assert s(tcp=0.3, joint=np.array([0.25, inf]), time=0.05) == pytest.approx(0.5, abs=1e-9)  # the lowest wins
+
+
+def test_an_unreachable_stopping_target_slows_the_task_but_never_stalls_it():
+    """A stopping distance target no motion meets (1e-30 m) gives the bisection's floor, 2^-40 of full speed, not
+    0: an override of 0 would freeze the task for good (the path control skips a step of rate 0)."""
+    from vphri_mj.sim import pathcontrol as P
+
+    jac = np.zeros((3, 1))
+    jac[0, 0] = 1.0
+    s = P.override(np.full(1, np.inf), np.inf, np.inf, 1e-30, 1, np.zeros(1), np.full(1, 5.0), np.full(1, 5.0),
+                   np.array([0.5]), jac, np.arange(1), np.zeros(1))
+    assert 0.0 < s <= 2.0 ** -P.BISECTIONS

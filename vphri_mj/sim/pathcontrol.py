@@ -30,7 +30,8 @@ from .jit import jit
 #: An override within this of 1 is 1 (the path control does not act): a task timed to exactly its limit (a joint
 #: at its rated speed) is not slowed by round-off.
 DEADBAND = 1e-6
-#: Bisection steps for the stopping time and distance targets: 2^-40 of the override.
+#: Bisection steps for the stopping time and distance targets: 2^-40 of the override (its floor: an override of 0
+#: would give the trajectory a rate of 0, which the path control reads as frozen and never lifts).
 BISECTIONS = 40
 
 
@@ -104,5 +105,5 @@ def override(joint, tcp, time, distance, category, pred_rate, pred_decel, decel,
                     hi = mid
                 else:
                     lo = mid
-            s = lo
+            s = lo if lo > 0.0 else hi  # never 0: a zero override would stall the task for good (rate 0)
     return 1.0 if s > 1.0 - DEADBAND else s
