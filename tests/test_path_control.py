@@ -65,8 +65,9 @@ def test_paper_a_s_approach_runs_at_a_tcp_speed_limit_under_its_peak():
 def test_a_task_commanded_above_the_tcp_speed_limit_runs_at_the_limit_on_its_path(unslowed):
     """Commanded at up to 1.8x the limit, the task runs with its flange at the limit within the function's 50 mm/s
     tolerance (measured: 301 mm/s), without a stop; its desired state at each interpolation time is the path's own
-    (only the speed dropped: the interpolation time advances slower, down to 0.53 s per s); the task's time at the
-    run's end is behind the unslowed run's. Without path control the same limit stops it (TCP speed, Category 0)."""
+    (only the speed dropped: the interpolation time advances slower, down to 0.53 s per s); the run is as much
+    longer as the slowing takes, and the task ends in it. Without path control the same limit stops it (TCP speed,
+    Category 0)."""
     _, free, free_speed = unslowed
     assert free_speed.max() > 1.8 * TCP_LIMIT and not free.summary()["safety_stops"]
     sc, r, speed = task_run(tcp_speed_limit_mm_s=TCP_LIMIT)
@@ -78,7 +79,11 @@ def test_a_task_commanded_above_the_tcp_speed_limit_runs_at_the_limit_on_its_pat
     t_i = r["t_interp"].ravel()
     rate = np.diff(t_i) / sc.cfg.timestep
     assert rate.min() < 0.6 and rate.max() <= 1.0 + 1e-9 and np.all(rate >= 0.0)
-    assert t_i[-1] < free["t_interp"].ravel()[-1] - 0.3
+    # the run is longer by the slowing (scenario.safety.slowed_end), and the task ends within it, settled
+    assert sc.cfg.duration > free.config.duration + 0.5
+    assert t_i[-1] == pytest.approx(free["t_interp"].ravel()[-1], abs=1e-9)
+    done = r.t[np.argmax(t_i >= t_i[-1] - 1e-9)]
+    assert sc.cfg.duration - 0.6 < done < sc.cfg.duration - 0.3
     np.testing.assert_allclose(r["q_d"], reference(sc.cfg, t_i), atol=1e-9)  # the path kept
     _, stopped, _ = task_run(tcp_speed_limit_mm_s=TCP_LIMIT, path_control=False)
     stops = stopped.summary()["safety_stops"]
@@ -190,3 +195,17 @@ def test_an_unreachable_stopping_target_slows_the_task_but_never_stalls_it():
     s = P.override(np.full(1, np.inf), np.inf, np.inf, 1e-30, 1, np.zeros(1), np.full(1, 5.0), np.full(1, 5.0),
                    np.array([0.5]), jac, np.arange(1), np.zeros(1))
     assert 0.0 < s <= 2.0 ** -P.BISECTIONS
+
+
+def test_a_slowed_task_s_run_is_longer_by_the_slowing_and_an_unslowed_one_is_not():
+    """resolve's duration: the task's end + 0.5 s, the end the slowed one (scenario.safety.slowed_end) where the
+    path control slows the task (measured: 0.93 s more at a 300 mm/s TCP speed limit, 2.76 s at 30 deg/s on every
+    joint), exactly the task's own where nothing is slowed (the factory limits here, or the path control off)."""
+    cfg = vphri_mj.load_scenario("ur3-pick-place-B-safety")
+    factory = vphri_mj.resolve(cfg).config
+    assert factory.duration == pytest.approx(11.377608 + 0.5, abs=1e-6)
+    for keys, longer in ((dict(tcp_speed_limit_mm_s=300.0), 0.934),
+                         (dict(path_control_functions=("joint_speed",), joint_speed_limit_deg_s=30.0), 2.758),
+                         (dict(tcp_speed_limit_mm_s=300.0, path_control=False), 0.0)):
+        slowed = vphri_mj.resolve(dataclasses.replace(cfg, safety=dataclasses.replace(cfg.safety, **keys))).config
+        assert slowed.duration == pytest.approx(factory.duration + longer, abs=0.01), keys

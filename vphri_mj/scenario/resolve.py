@@ -26,6 +26,7 @@ from ..sim.trajectory import Segments
 from .config import SETTLE_S, ScenarioConfig, TrajectoryConfig
 from .fields import DEFAULT_ROBOT, check_kmin_kmax, robot_name
 from .safety import resolved as resolved_safety
+from .safety import slowed_end
 from .toml import is_file_spec, load_scenario_file, preset_path
 
 
@@ -97,12 +98,15 @@ def resolve(cfg: ScenarioConfig | ResolvedScenario) -> ResolvedScenario:
     detection = cfg.detection
     if detection.admittance_gain is None:  # the UR3's reflex loop rate K_R Kp on any robot
         detection = dataclasses.replace(detection, admittance_gain=ADMITTANCE_RATE / max(controller.kp))
+    safety = resolved_safety(cfg.safety, r)
     duration = cfg.duration
-    if duration is None:
-        duration = 2.0 if task is None else round(task.end + SETTLE_S, 6)
+    if duration is None:  # a task's end, later where the path control slows it (scenario.safety.slowed_end)
+        duration = 2.0 if task is None else round(
+            slowed_end(dataclasses.replace(half, robot=dataclasses.replace(half.robot, model=r.model)), safety)
+            + SETTLE_S, 6)
     filled = dataclasses.replace(
         half, model=r.model, duration=duration, joint=joint, controller=controller, detection=detection,
-        safety=resolved_safety(cfg.safety, r),
+        safety=safety,
         robot=dataclasses.replace(cfg.robot, model=r.model, joints=r.joints, flange_site=r.flange_site,
                                   armature=values["robot.armature"], link_armature=values["robot.link_armature"]))
     return ResolvedScenario(filled, r)

@@ -16,8 +16,12 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..core.errors import ConfigError
+from ..robots.motion import flange_path, reference, segments
 from ..robots.safety import brakes, factory_limits, model_defaults
+from ..sim.pathcontrol import DEADBAND
 from .fields import number, param, vector
 
 #: The stop categories (IEC 60204-1): 0, power removed at once (brakes); 1, a controlled stop, then power
@@ -148,6 +152,48 @@ class SafetyConfig:
 def threshold(value, tolerance: float, scale: float) -> float:
     """A limit + tolerance in SI units (`scale` per unit of the key), inf for "off"."""
     return math.inf if value == OFF else (float(value) + tolerance) * scale
+
+
+#: The sampling of the unslowed path for slowed_end [s].
+END_SAMPLE_S = 0.005
+#: slowed_end's results by (task, trajectory, robot, safety): a study resolves the same motion for many body parts.
+ENDS: dict = {}
+
+
+def slowed_end(cfg, safety: SafetyConfig) -> float:
+    """The end of `cfg`'s task [s of run time] under the path control of the resolved `safety`: the unslowed path
+    sampled every END_SAMPLE_S, its flange speed (forward kinematics) and joint speeds at full speed, the override
+    s = min(1, target / speed) of the governed TCP and joint speed targets, the end the integral of dt / s. The
+    task's own end, exactly, when nothing is slowed. The stopping time and distance targets are not estimated
+    (docs/design-notes.md, "The path control")."""
+    end = float(segments(cfg).t_final)
+    on = set(safety.path_control_functions) if safety.enabled and safety.path_control else set()
+    x = safety.path_control_fraction
+    tcp = threshold(safety.tcp_speed_limit_mm_s, 0.0, 1e-3 * x) if "tcp_speed" in on else math.inf
+    if tcp == math.inf and "joint_speed" not in on:
+        return end
+    key = (cfg.task, cfg.trajectory, cfg.robot, safety)
+    if key not in ENDS:
+        if len(ENDS) > 4096:
+            ENDS.clear()
+        ENDS[key] = estimate(cfg, safety, end, on, tcp)
+    return ENDS[key]
+
+
+def estimate(cfg, safety: SafetyConfig, end: float, on: set, tcp: float) -> float:
+    """slowed_end's integral, computed."""
+    x = safety.path_control_fraction
+    times, flange = flange_path(cfg, max(2, math.ceil(end / END_SAMPLE_S) + 1))
+    dt = float(times[1] - times[0])
+    speed = np.linalg.norm(np.gradient(flange, dt, axis=0), axis=1)
+    with np.errstate(divide="ignore"):
+        s = np.minimum(1.0, tcp / speed)
+        if "joint_speed" in on:
+            rates = np.abs(np.gradient(reference(cfg, times), dt, axis=0))
+            s = np.minimum(s, np.min(x * np.radians(np.asarray(safety.joint_speed_limit_deg_s)) / rates, axis=1))
+    if np.all(s > 1.0 - DEADBAND):
+        return end
+    return float(np.sum(0.5 * (1.0 / s[1:] + 1.0 / s[:-1]) * np.diff(times)))
 
 
 def resolved(cfg: SafetyConfig, robot) -> SafetyConfig:
