@@ -17,6 +17,9 @@ segments the loop runs on the interpolation time (trajectory.py).
 The IK result (``joints``) and the segment durations (``durations``) are part of the resolved
 config (scenario.config.TaskConfig), so that the scenario.toml written beside a run reproduces it.
 docs/design-notes.md, "Tasks", gives the choices and their sources.
+
+Or ``task.program``: a URScript program (robots.program.task) run from home; its one derived value is its run
+time (task.durations, one number), and its segments are the planned trajectory's (robots.motion).
 """
 
 from __future__ import annotations
@@ -30,6 +33,11 @@ from ..core.errors import ConfigError
 from ..sim.trajectory import Segments, time_scaling
 from .ik import ORIENTATION_TOL, POSITION_TOL, check_range, residuals, solve_ik
 from .kinematics import kinematics, quat_to_mat
+from .program import task as program_task
+
+#: The waypoint task's fields that a program task leaves at their defaults: (name, default).
+WAYPOINT_ONLY = (("orientation", None), ("speed_scale", 0.5), ("dwell", 0.0), ("order", 6), ("return_home", True),
+                 ("joints", None), ("segment_speed_scales", None))
 
 #: How far a derived value written in a file (task.durations) may be from the value derived again, relative [1].
 #: Each is a sum of square roots and quotients of the joint path and the robot's limits, computed in float64: the
@@ -110,6 +118,65 @@ def task_segments(task):
     for i in range(1, len(durations)):
         starts[i] = starts[i - 1] + durations[i - 1] + task.dwell
     return Segments(starts, durations, path[:-1].copy(), np.diff(path, axis=0), task.order)
+
+
+def check_program_task(task) -> None:
+    """TaskConfig's check of a program task: task.program a file path, task.waypoints unset, the waypoints' own
+    fields at their defaults, task.durations (derived) one run time [s]."""
+    if task.program is not None and task.waypoints is not None:
+        raise ConfigError("task: both task.waypoints and task.program are given; a task is one of them: Cartesian "
+                          "waypoints (joined by the time scaling) or a robot program's moves")
+    if task.program is None:
+        raise ConfigError("task.waypoints: expected a list of [x, y, z] positions [m] (or task.program, a robot "
+                          "program), got none")
+    if not isinstance(task.program, str) or not task.program.strip() or any(ord(c) < 32 for c in task.program):
+        raise ConfigError(f"task.program: expected the path of a URScript file (.script), got {task.program!r}")
+    given = [f"task.{name} = {getattr(task, name)!r}" for name, default in WAYPOINT_ONLY
+             if getattr(task, name) != default]
+    if given:
+        raise ConfigError(f"task: {', '.join(given)} applies to waypoints, not to a program (task.program): the "
+                          "program's moves set the path and their speeds; delete it")
+    if task.durations is not None:
+        d = task.durations
+        if isinstance(d, (int, float)) and not isinstance(d, bool):
+            d = (d,)
+        if not (isinstance(d, (list, tuple)) and len(d) == 1 and isinstance(d[0], (int, float))
+                and not isinstance(d[0], bool) and math.isfinite(d[0]) and d[0] > 0):
+            raise ConfigError(f"task.durations: a program's is one number, its run time [s] > 0 (derived: delete it), "
+                              f"got {task.durations!r}")
+        object.__setattr__(task, "durations", (float(d[0]),))
+
+
+def program_end(task) -> float:
+    """A program task's end [s]: its run time as planned (resolved tasks only)."""
+    if task.durations is None:
+        raise ConfigError("task.program: the program's run time is known once the scenario is resolved "
+                          "(scenario.resolve)")
+    return float(task.durations[0])
+
+
+def program_trajectory(task, r, dt: float):
+    """The planned trajectory (robots.moves.Trajectory) of a program task for robot r at the timestep dt [s]."""
+    return program_task.planned(task.program, r, task.home, dt)
+
+
+def resolve_program(task, r, dt: float):
+    """A program task with its run time (task.durations: one number) filled in; a given one must be it."""
+    import dataclasses
+
+    end = program_trajectory(task, r, dt).t_final
+    if task.durations is not None and not same_derived(task.durations[0], end):
+        raise ConfigError(f"task.durations: {task.durations[0]} s is not the run time of the program "
+                          f"{task.program} ({end} s at the timestep {dt} s): the program changed, or the timestep; "
+                          "the run time is derived, delete task.durations")
+    return dataclasses.replace(task, durations=(end if task.durations is None else task.durations[0],))
+
+
+def final_joints(task, r, dt: float) -> tuple[float, ...]:
+    """Where a resolved task ends [rad]: its last joint waypoint (home with return_home), a program's last sample."""
+    if task.program is not None:
+        return tuple(float(v) for v in program_trajectory(task, r, dt).q[-1])
+    return tuple(float(v) for v in joint_path(task)[-1])
 
 
 def resolve(task, r):

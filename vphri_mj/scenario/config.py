@@ -16,7 +16,7 @@ from ..core.errors import ConfigError
 from ..core.outputs import safe_name
 from ..human.covers import Cover
 from ..human.surfaces import SurfaceOverride
-from ..robots.task import task_segments
+from ..robots.task import check_program_task, program_end, task_segments
 from ..sim.stiffness import (
     D_HIGH,
     D_LOW,
@@ -51,12 +51,6 @@ from .thresholds import ValidityConfig
 SETTLE_S = 0.5
 
 
-
-
-
-
-
-
 @dataclass(frozen=True)
 class TrajectoryConfig:
     """Joint-space polynomial time scaling from q0 at 0 s to qf at t_final (paper §5-6)."""
@@ -75,12 +69,13 @@ class TrajectoryConfig:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    """A task: the flange through Cartesian waypoints from home, IK by mink, one polynomial per segment."""
+    """A task: the flange through Cartesian waypoints from home, IK by mink, one polynomial per segment; or a
+    robot program's moves (task.program: robots.moves, docs/programs.md)."""
 
     home: tuple[float, ...] = param(
         unit="rad", doc="home configuration [rad], one angle per joint: the task starts (and ends) here")
-    waypoints: tuple[tuple[float, float, float], ...] = param(
-        unit="m", doc="flange site positions in the world frame [m], in order")
+    waypoints: tuple[tuple[float, float, float], ...] | None = param(
+        None, unit="m", doc="flange site positions in the world frame [m], in order (or task.program)")
     orientation: tuple[float, float, float, float] | None = param(
         None, doc="flange quaternion (w, x, y, z), world; unset: home's")
     speed_scale: float = param(0.5, unit="1",
@@ -94,11 +89,15 @@ class TaskConfig:
         None, unit="s", doc="segment durations [s]: derived (shortest within the scaled limits)")
     segment_speed_scales: tuple[float, ...] | None = param(None, unit="1",
                                                            doc="per segment, x speed_scale [1]; unset: 1 for every one")
+    program: str | None = param(None, doc="a URScript program (.script, relative to the scenario file) run from "
+                                          "home instead of waypoints: its moves are the task (docs/programs.md)")
 
     def __post_init__(self):
         object.__setattr__(self, "home", vector("task.home", self.home, bounds=JOINT_RANGE))
         if isinstance(self.home, float):
             raise ConfigError(f"task.home: expected one angle per joint [rad], got {self.home!r}")
+        if self.program is not None or self.waypoints is None:
+            return check_program_task(self)  # the waypoints' fields are left unset (robots.task)
         if isinstance(self.waypoints, (str, bytes)) or not isinstance(self.waypoints, (list, tuple)) or \
                 not self.waypoints:
             raise ConfigError(f"task.waypoints: expected a list of [x, y, z] positions [m], got {self.waypoints!r}")
@@ -145,8 +144,9 @@ class TaskConfig:
 
     @property
     def end(self) -> float:
-        """The task's end on the interpolation time [s] (resolved tasks only): its last segment's end."""
-        return task_segments(self).t_final
+        """The task's end on the interpolation time [s] (resolved tasks only): its last segment's end (a program's
+        run time as planned, its one task.durations value)."""
+        return program_end(self) if self.program is not None else task_segments(self).t_final
 
 
 @dataclass(frozen=True)

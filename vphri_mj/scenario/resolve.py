@@ -20,7 +20,7 @@ from ..core.errors import ConfigError
 from ..robots.derive import ADMITTANCE_RATE, derived
 from ..robots.motion import segments
 from ..robots.registry import Robot, robot
-from ..robots.task import joint_path
+from ..robots.task import final_joints, resolve_program
 from ..robots.task import resolve as resolve_task
 from ..sim.trajectory import Segments
 from .config import SETTLE_S, ScenarioConfig, TrajectoryConfig
@@ -71,8 +71,9 @@ def resolve(cfg: ScenarioConfig | ResolvedScenario) -> ResolvedScenario:
 
     task, tr = cfg.task, cfg.trajectory
     if task is not None:  # IK and segment times; the trajectory summarises them for the rest of the code
-        task = resolve_task(task, r)
-        tr = TrajectoryConfig(q0=task.home, qf=tuple(joint_path(task)[-1]), t_final=task.end, order=task.order)
+        task = resolve_program(task, r, cfg.timestep) if task.program is not None else resolve_task(task, r)
+        tr = TrajectoryConfig(q0=task.home, qf=final_joints(task, r, cfg.timestep), t_final=task.end,
+                              order=task.order)
     q0, qf = fit("trajectory.q0", tr.q0), fit("trajectory.qf", tr.qf)
     for where, q in (("trajectory.q0", q0), ("trajectory.qf", qf)):
         for i, (v, rng) in enumerate(zip(q, r.joint_range, strict=True)):

@@ -162,6 +162,16 @@ def _resolve_model(doc: dict[str, Any], base_dir: Path) -> None:
         table["model"] = str(resolved)
 
 
+def _resolve_program(doc: dict[str, Any], base_dir: Path) -> None:
+    """task.program, a file path, is read relative to the scenario file (robots.program.task says if it is not
+    there)."""
+    task = doc.get("task")
+    program = task.get("program") if isinstance(task, dict) else None
+    if isinstance(program, str) and program.strip() and not any(ord(c) < 32 for c in program):
+        path = Path(program).expanduser()
+        task["program"] = str(path if path.is_absolute() else (base_dir / path).resolve())
+
+
 def _robot_folders() -> list[str]:
     return robot_names()
 
@@ -197,6 +207,7 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
                 raise ConfigError(f"--set {key}: [{section}] is not a table in the file")
             target[name] = value
         _resolve_model(doc, path.resolve().parent)
+        _resolve_program(doc, path.resolve().parent)
         return scenario_from_dict(doc)
     except ConfigError as exc:
         message = str(exc)
@@ -302,7 +313,8 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
         if key in doc:
             kwargs[key] = _check_type(key, doc[key], top_fields[key].type.replace(" | None", ""))
     if "trajectory" not in doc and "task" not in doc:
-        raise ConfigError("missing table [trajectory] (needs at least q0 and qf) or [task] (home and waypoints)")
+        raise ConfigError("missing table [trajectory] (needs at least q0 and qf) or [task] (home and waypoints, or "
+                          "home and program)")
     if "trajectory" in doc and "task" in doc:
         raise ConfigError("[trajectory] and [task] both given: a scenario moves by one of them (a task's trajectory "
                           "is derived from it); delete one")
@@ -327,8 +339,9 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
                     raise ConfigError(f"trajectory.{req}: missing (one angle per joint of the robot [rad])")
         if section == "task":
             for req, what in (("home", "one angle per joint of the robot [rad]"),
-                              ("waypoints", "a list of flange positions [x, y, z] in the world frame [m]")):
-                if req not in values:
+                              ("waypoints", "a list of flange positions [x, y, z] in the world frame [m], or "
+                                            "task.program, a robot program")):
+                if req not in values and not (req == "waypoints" and "program" in values):
                     raise ConfigError(f"task.{req}: missing ({what})")
         try:
             kwargs[section] = cls(**values)

@@ -1,0 +1,130 @@
+"""A robot program as a scenario's task ([task] program = "x.script": robots.program.task, docs/programs.md): the
+keys it excludes, the file read relative to the scenario, the engine's reference at its ticks equal to the plan,
+the simulated TCP path of a movel straight, and the round trip through the scenario.toml a run writes."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import vphri_mj
+from vphri_mj import resolve
+from vphri_mj.core.errors import ConfigError
+from vphri_mj.robots import moves as M
+from vphri_mj.robots.motion import build_for, program, reference
+from vphri_mj.scenario import toml as scenario_io
+from vphri_mj.scenario import write
+from vphri_mj.sim import kernels as K
+
+HOME = [0, -1.5708, 1.5708, -1.5708, -1.5708, 0]
+#: A straight 0.3 m stroke of the UR5e's tool across its front, at 0.25 m/s (movel's default), from above the
+#: point it starts at (a movej there first): the tool pointing down, as at home.
+STROKE = """def stroke():
+  start = p[-0.45, -0.15, 0.25, 2.2214, 2.2214, 0]
+  movej(start, a=1.4, v=1.05)
+  movel(p[-0.45, 0.15, 0.25, 2.2214, 2.2214, 0], a=1.2, v=0.25)
+end
+"""
+
+
+def scenario(tmp_path: Path, text: str = STROKE, task: str = "", case: str = "A") -> Path:
+    (tmp_path / "prog").mkdir(exist_ok=True)
+    (tmp_path / "prog" / "stroke.script").write_text(text)
+    path = tmp_path / "s.toml"
+    path.write_text(f'name = "stroke"\ncase = "{case}"\n[task]\nhome = {HOME}\nprogram = "prog/stroke.script"\n'
+                    f'{task}\n[robot]\nmodel = "ur5e"\n[wall]\nenabled = false\n')
+    return path
+
+
+def test_program_read_relative_to_the_scenario_file(tmp_path):
+    cfg = scenario_io.load_scenario(scenario(tmp_path))
+    assert Path(cfg.task.program) == (tmp_path / "prog" / "stroke.script").resolve()
+    assert cfg.task.waypoints is None
+
+
+@pytest.mark.parametrize("extra, named", [
+    ("waypoints = [[0.1, 0.2, 0.3]]", ("task.waypoints", "task.program")),
+    ("speed_scale = 0.8", ("task.speed_scale",)),
+    ("return_home = false", ("task.return_home",)),
+    ("durations = [1.0, 2.0]", ("task.durations",)),
+])
+def test_waypoint_keys_with_a_program_refused(tmp_path, extra, named):
+    with pytest.raises(ConfigError) as e:
+        scenario_io.load_scenario(scenario(tmp_path, task=extra))
+    assert all(k in str(e.value) for k in named), str(e.value)
+
+
+def test_missing_and_bad_programs_named(tmp_path):
+    path = scenario(tmp_path)
+    (tmp_path / "prog" / "stroke.script").unlink()
+    with pytest.raises(ConfigError, match="does not exist"):
+        resolve(scenario_io.load_scenario(path))
+    path = scenario(tmp_path, text="movel(p[0.3, 0, 0.3, 0, 3.14, 0])\nwhile True:\n")
+    with pytest.raises(ConfigError, match=r"stroke.script: line 2.*loop"):
+        resolve(scenario_io.load_scenario(path))
+
+
+@pytest.fixture(scope="module")
+def stroke(tmp_path_factory):
+    return resolve(scenario_io.load_scenario(scenario(tmp_path_factory.mktemp("stroke"))))
+
+
+def test_engine_reference_at_its_ticks_is_the_plan(stroke):
+    """At every tick of the loop the reference is the planned q and qd (the pieces centred on the samples); the
+    run lasts the program's run time plus the settling time."""
+    cfg = stroke.config
+    traj = program(cfg)
+    assert traj.dt == cfg.timestep and cfg.task.durations == (traj.t_final,)
+    assert cfg.duration == pytest.approx(traj.t_final + 0.5)
+    p, _ = build_for(cfg, cfg.timestep)
+    n = traj.q.shape[1]
+    q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
+    worst_q = worst_qd = 0.0
+    for k in range(0, len(traj.time), 7):
+        K.piecewise(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q, qd, qdd)
+        worst_q = max(worst_q, float(np.abs(q - traj.q[k]).max()))
+        worst_qd = max(worst_qd, float(np.abs(qd - traj.qd[k]).max()))
+    assert worst_q < 1e-12 and worst_qd < 1e-9
+    assert p.n_final == len(traj.time) - 1  # the clocks stop at the last sample, at rest
+    # from Python (figures, the derived gains): the samples, accelerations included
+    assert np.allclose(reference(cfg, traj.time[::50]), traj.q[::50], atol=1e-12)
+
+
+def test_simulated_movel_is_straight(stroke):
+    """The simulated TCP (case A, the rigid arm on its PD and the inverse-dynamics feedforward) on the movel stays
+    on the straight line to the PD's tracking error: within 0.5 mm (0.40 mm measured, at the movel's start: what is
+    left of the movej's lag as it ended) and, once that has settled (0.15 s: about six time constants of the PD's
+    40 rad/s mode), within 0.2 mm (0.13 mm measured; the feedforward lacks the M(q) qdd term: robots.program.task).
+    The joint-space move between the same points bows 24 mm away from the line, so the test tells the two apart."""
+    cfg = stroke.config
+    traj = program(cfg)
+    w = [w for w in traj.windows if w.kind == "movel"][0]
+    run = vphri_mj.simulate(stroke)
+    t, q = np.asarray(run["t"]), np.asarray(run["q"])
+    arm = M.Arm(stroke.robot)
+    inside = (t >= w.start) & (t <= w.end)
+    pts = np.array([arm.tcp(qq, w.tcp)[0] for qq in q[inside]])
+    a, b = np.array([-0.45, -0.15, 0.25]), np.array([-0.45, 0.15, 0.25])
+    u = (b - a) / np.linalg.norm(b - a)
+    rel = pts - a
+    off_line = np.linalg.norm(rel - np.outer(rel @ u, u), axis=1)
+    settled = t[inside] >= w.start + 0.15
+    assert off_line.max() < 0.5e-3, off_line.max()
+    assert off_line[settled].max() < 0.2e-3, off_line[settled].max()
+    assert np.linalg.norm(pts[-1] - b) < 1e-3  # it arrives (within the PD's settling at the move's end)
+    # the same two points joined in joint space
+    q0, q1 = traj.q[int(round(w.start / traj.dt))], traj.q[-1]
+    bow = max(float(np.linalg.norm(np.cross(arm.tcp(q0 + s * (q1 - q0), w.tcp)[0] - a, u)))
+              for s in np.linspace(0, 1, 21))
+    assert bow > 10e-3, bow
+    assert math.isclose(np.max(traj.tool_speed()[int(w.start / traj.dt):int(w.end / traj.dt)]), 0.25, rel_tol=1e-3)
+
+
+def test_written_scenario_reproduces_the_program_task(stroke, tmp_path):
+    text = write.scenario_to_toml(stroke, provenance=True)
+    (tmp_path / "again.toml").write_text(text)
+    again = resolve(scenario_io.load_scenario(tmp_path / "again.toml"))
+    assert again.config == stroke.config

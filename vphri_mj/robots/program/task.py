@@ -1,0 +1,132 @@
+"""A robot program as a scenario's task (``[task] program = "pick.script"``): the file read and planned once per
+process, and the planned trajectory (robots.moves.plan, sampled at the scenario's timestep) in the two forms the
+rest of the code takes, the engine's segments and a trajectory evaluated from Python.
+
+The engine (sim.trajectory) runs rest-to-rest pieces q0 + s(tau) delta with one time law s for all of them. A
+program's trajectory is given as one linear piece (s(tau) = tau) per sample k, centred on it: from (k - 1/2) dt
+for dt, q0 = q_k - qd_k dt/2, delta = qd_k dt, so that at the engine's own ticks (t = k dt, the middle of piece
+k) the reference is the planned q_k and qd_k exactly. Its qdd_d is 0 (one time law for every joint cannot carry
+a per-joint acceleration beside the speed): the controller's inverse-dynamics feedforward lacks the M(q) qdd term
+and the PD carries it (docs/programs.md, "A program as the task", gives what that costs). The last piece ends at
+the program's last sample, at rest. ``SampledTrajectory`` is the same plan with its qdd, for Python (the derived
+gains' peak load, figures, the flange path).
+"""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+
+from ...core.errors import ConfigError
+from ..ik import check_range
+from .parse import Program, ProgramError, parse
+from .plan import Trajectory, plan
+from .statements import Move, Pose, SetPayload, SetTcp
+
+#: The linear time law of a program's pieces: s = tau, s' = 1, s'' = 0 (numpy.polynomial order).
+LINEAR = (np.array([0.0, 1.0]), np.array([1.0]), np.array([0.0]))
+#: Segments.order of a program's pieces (the linear law; not one of the paper's polynomials).
+LINEAR_ORDER = 1
+
+
+@functools.lru_cache(maxsize=16)
+def _read(path: str, mtime_ns: int, size: int) -> Program:
+    return parse(Path(path).read_text(encoding="utf-8"))
+
+
+def load(path) -> Program:
+    """The program in the file `path` (robots.urscript.parse); a ConfigError naming the file and the line."""
+    p = Path(path)
+    try:
+        found = p.is_file()
+        st = p.stat() if found else None
+    except OSError as exc:
+        raise ConfigError(f"task.program: {str(path)!r} is not a usable file path ({exc.strerror})") from None
+    if not found:
+        raise ConfigError(f"task.program: the program file {str(path)!r} does not exist (a .script file; a relative "
+                          "path is read from the scenario file's folder)")
+    try:
+        return _read(str(p.resolve()), st.st_mtime_ns, st.st_size)
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"task.program: {p}: not UTF-8 text ({exc})") from None
+    except ProgramError as exc:
+        raise ProgramError(f"task.program: {p}: {exc}") from None
+
+
+def payload(program: Program) -> tuple[float, tuple[float, float, float]]:
+    """The heaviest payload the program sets (set_payload: m [kg], cog [m] in the flange frame); (0, 0) without
+    one. The model carries it for the whole run (the heaviest: the conservative mass for ISO/TS 15066's formula,
+    m_R = M/2 + m_L, and for the collision)."""
+    sets = [s for s in program.statements if isinstance(s, SetPayload)]
+    if not sets:
+        return 0.0, (0.0, 0.0, 0.0)
+    best = max(sets, key=lambda s: s.mass)  # the first of equal masses
+    return float(best.mass), tuple(float(c) for c in best.cog)
+
+
+def tcp(program: Program) -> Pose:
+    """The TCP of the program's first move (set_tcp before it, in the flange frame; the flange without one): the
+    point whose speed a run reports (analysis.pfl)."""
+    active = Pose((0.0,) * 6)
+    for s in program.statements:
+        if isinstance(s, SetTcp):
+            active = s.pose
+        elif isinstance(s, Move):
+            break
+    return active
+
+
+@functools.lru_cache(maxsize=8)
+def _planned(program: Program, r, home: tuple[float, ...], dt: float) -> Trajectory:
+    return plan(r, program.statements, np.asarray(home, float), dt=dt)
+
+
+def planned(path, r, home, dt: float) -> Trajectory:
+    """The program of file `path` planned for robot `r` (a registry.Robot) from the joints `home` [rad], sampled
+    every dt [s]; once per process for the same file, robot, home and dt."""
+    program = load(path)
+    home = tuple(float(v) for v in home)
+    if len(home) != r.n:
+        raise ConfigError(f"task.home: the {r.name} has {r.n} joints; expected {r.n} numbers, got {len(home)}")
+    check_range(r, home, "task.home")
+    try:
+        traj = _planned(program, r, home, float(dt))
+    except ConfigError as exc:
+        raise type(exc)(f"task.program: {Path(path).name}: {exc}") from None
+    if not traj.windows:
+        raise ConfigError(f"task.program: {Path(path).name} holds no move (movej, movel, movep, movec): a task moves")
+    return traj
+
+
+def segments(traj: Trajectory):
+    """The engine's pieces of a planned program (module docstring): (starts, durations, q0, delta) [s, rad]."""
+    n, dt = len(traj.time), traj.dt
+    k = np.arange(n, dtype=float)
+    starts = (k - 0.5) * dt
+    durations = np.full(n, dt)
+    durations[-1] = 0.5 * dt  # the last piece ends at the last sample: the program's end, at rest
+    delta = traj.qd * dt
+    delta[-1] = 0.0
+    q0 = traj.q - 0.5 * delta
+    q0[-1] = traj.q[-1]
+    return starts, durations, q0, delta
+
+
+class SampledTrajectory:
+    """A planned program evaluated like sim.trajectory.PiecewiseTrajectory (``evaluate(t, q, qd, qdd, rate)``):
+    q, qd and qdd interpolated linearly between the samples; held at the ends."""
+
+    def __init__(self, traj: Trajectory):
+        self.traj = traj
+        self.t_final = traj.t_final
+
+    def evaluate(self, t: float, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, rate: float = 1.0) -> None:
+        tr = self.traj
+        x = min(max(float(t) / tr.dt, 0.0), len(tr.time) - 1.0)
+        i = min(int(x), len(tr.time) - 2)
+        f = x - i
+        q[:] = tr.q[i] + f * (tr.q[i + 1] - tr.q[i])
+        qd[:] = rate * (tr.qd[i] + f * (tr.qd[i + 1] - tr.qd[i]))
+        qdd[:] = rate * rate * (tr.qdd[i] + f * (tr.qdd[i + 1] - tr.qdd[i]))
