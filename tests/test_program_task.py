@@ -128,3 +128,19 @@ def test_written_scenario_reproduces_the_program_task(stroke, tmp_path):
     (tmp_path / "again.toml").write_text(text)
     again = resolve(scenario_io.load_scenario(tmp_path / "again.toml"))
     assert again.config == stroke.config
+
+
+def test_vphri_run_a_program_alone(tmp_path, capsys):
+    """`vphri run x.script --robot ur5e`: the program from the robot's home keyframe, no body part; the written
+    scenario.toml runs it again to the same summary. --robot with a scenario file is refused."""
+    from vphri_mj import cli
+
+    script = tmp_path / "stroke.script"
+    script.write_text(STROKE)
+    assert cli.main(["run", str(script), "--robot", "ur5e", "--out", str(tmp_path / "one"), "--set", "case=A"]) == 0
+    text = (tmp_path / "one" / "scenario.toml").read_text()
+    assert f'program = "{script.resolve()}"' in text and 'model = "ur5e"' in text and 'case = "A"' in text
+    assert cli.main(["run", str(tmp_path / "one" / "scenario.toml"), "--out", str(tmp_path / "two")]) == 0
+    assert (tmp_path / "one" / "summary.json").read_text() == (tmp_path / "two" / "summary.json").read_text()
+    assert cli.main(["run", "paper-A", "--robot", "ur5e", "--out", str(tmp_path / "three")]) == 2
+    assert "--robot ur5e: only with a robot program" in capsys.readouterr().err

@@ -57,10 +57,16 @@ def build_parser() -> argparse.ArgumentParser:
     _video_options(p)
     p.set_defaults(func=cmd_reproduce)
 
-    p = sub.add_parser("run", help="run one scenario (a preset name or a TOML file)")
-    p.add_argument("scenario", help="preset name (see 'vphri presets') or path to a .toml file")
+    p = sub.add_parser("run", help="run one scenario (a preset name or a TOML file) or a robot program (.script)")
+    p.add_argument("scenario", help="preset name (see 'vphri presets'), path to a .toml file, or a URScript program "
+                                    "(.script) run alone: on --robot from its home keyframe, case B, its bundled "
+                                    "scene with no body part or wall (free motion), every other value the "
+                                    "scenario's default (a scenario file's [task] program = \"x.script\" adds "
+                                    "body parts)")
+    p.add_argument("--robot", help="with a .script: the robot that runs it (a name of 'vphri robots' or an MJCF "
+                                   "file; default: ur3)")
     p.add_argument("--out", help=f"output directory (default: {DEFAULT_OUT}/NAME: the preset's name, or the "
-                                 "scenario file's name without .toml)")
+                                 "scenario file's name without .toml or .script)")
     p.add_argument("--video", action="store_true", help="also render video.mp4")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--force", action="store_true",

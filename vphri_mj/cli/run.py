@@ -40,6 +40,8 @@ def _output_for(args, cfg) -> Path:
     if is_file_spec(args.scenario):
         name = safe_name(f"{args.scenario}: the default output directory is named after the file, and "
                          f"{Path(args.scenario).stem!r}", Path(args.scenario).stem)
+    elif str(args.scenario).endswith(".script"):
+        name = cfg.name
     else:
         name = cfg.name
     out = DEFAULT_OUT / name
@@ -144,7 +146,16 @@ def cmd_run(args) -> int:
         from ..scenario.toml import parse_set
         from ..studies.reproduce import run_with_progress
 
-    cfg = load_resolved(args.scenario, parse_set(args.set)).config
+    if str(args.scenario).endswith(".script"):  # a robot program alone
+        from ..scenario.program import program_scenario
+        from ..scenario.resolve import resolve
+
+        cfg = resolve(program_scenario(args.scenario, args.robot, parse_set(args.set))).config
+    elif getattr(args, "robot", None):
+        raise ConfigError(f"--robot {args.robot}: only with a robot program (.script); a scenario names its robot "
+                          f"in [robot] model (or --set robot.model={args.robot})")
+    else:
+        cfg = load_resolved(args.scenario, parse_set(args.set)).config
     if args.video:
         _check_camera(cfg, args.camera)
     out = _output_for(args, cfg)

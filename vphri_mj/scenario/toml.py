@@ -162,7 +162,7 @@ def _resolve_model(doc: dict[str, Any], base_dir: Path) -> None:
         table["model"] = str(resolved)
 
 
-def _resolve_program(doc: dict[str, Any], base_dir: Path) -> None:
+def resolve_program(doc: dict[str, Any], base_dir: Path) -> None:
     """task.program, a file path, is read relative to the scenario file (robots.program.task says if it is not
     there)."""
     task = doc.get("task")
@@ -207,7 +207,7 @@ def load_scenario_file(path: str | Path, overrides: dict[str, Any] | None = None
                 raise ConfigError(f"--set {key}: [{section}] is not a table in the file")
             target[name] = value
         _resolve_model(doc, path.resolve().parent)
-        _resolve_program(doc, path.resolve().parent)
+        resolve_program(doc, path.resolve().parent)
         return scenario_from_dict(doc)
     except ConfigError as exc:
         message = str(exc)
