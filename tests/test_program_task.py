@@ -144,3 +144,56 @@ def test_vphri_run_a_program_alone(tmp_path, capsys):
     assert (tmp_path / "one" / "summary.json").read_text() == (tmp_path / "two" / "summary.json").read_text()
     assert cli.main(["run", "paper-A", "--robot", "ur5e", "--out", str(tmp_path / "three")]) == 2
     assert "--robot ur5e: only with a robot program" in capsys.readouterr().err
+
+
+TOOL = STROKE.replace("  movej(start", "  set_tcp(p[0, 0, 0.15, 0, 0, 0])\n  set_payload(2.0, [0.01, 0, 0.08])\n"
+                      "  movej([0, -1.5708, 1.5708, -1.5708, -1.0, 0])\n  movej(start")  # wrist 2 swings the tool
+
+
+@pytest.fixture(scope="module")
+def tooled(tmp_path_factory):
+    return resolve(scenario_io.load_scenario(scenario(tmp_path_factory.mktemp("tool"), text=TOOL)))
+
+
+def test_set_payload_is_carried_and_counted(tooled, stroke):
+    """set_payload(2 kg, cog): a point mass on the flange at the cog (UR's tool flange frame), carried by the plant
+    and by the controller's inverse dynamics (its gravity torque at rest grows by J_cog^T m g, the point mass's own),
+    and counted by ISO/TS 15066's formula as m_L."""
+    import mujoco
+
+    from vphri_mj.analysis.pfl import robot_mass
+    from vphri_mj.run.scene import PAYLOAD_BODY
+    from vphri_mj.run.simulate import Scenario
+
+    with_load, without = Scenario(tooled), Scenario(stroke)
+    model = with_load.plant.model
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
+    assert body >= 0 and model.body_mass[body] == 2.0
+    q = np.asarray(tooled.config.task.home, float)
+    arm = M.Arm(tooled.robot)
+    pos, rot = arm.tool0(q)
+    cog_world = pos + rot @ np.array([0.01, 0, 0.08])
+    data = mujoco.MjData(model)
+    data.qpos[with_load.plant.qpos_idx] = q
+    mujoco.mj_kinematics(model, data)
+    assert np.allclose(data.xipos[body], cog_world, atol=1e-9)  # its centre of mass
+    zero = np.zeros(6)
+    extra = with_load.inverse(q, zero, zero, np.zeros(6)) - without.inverse(q, zero, zero, np.zeros(6))
+    jac = arm.jacobian(q, cog_world)[:3]
+    assert np.allclose(extra, jac.T @ (2.0 * np.array([0, 0, 9.81])), atol=2e-3 * 9.81 * 2.0)
+    assert robot_mass(tooled.config).payload_kg == pytest.approx(robot_mass(stroke.config).payload_kg + 2.0)
+
+
+def test_set_tcp_speeds_are_the_tcps(tooled):
+    """The reported TCP speed is set_tcp's point's (the plan's TCP path, differentiated), not the flange's: through
+    the movej of wrist 2, which swings the tool, they differ by the 0.15 m lever times its speed."""
+    from vphri_mj.analysis.pfl import flange_speeds
+
+    cfg = tooled.config
+    traj = program(cfg)
+    reported = flange_speeds(cfg, traj.q, traj.qd)
+    inner = slice(2, -2)
+    assert np.allclose(reported[inner], traj.tool_speed()[inner], atol=2e-3)  # central differences at 1 ms
+    pos = np.array([M.Arm(tooled.robot).tool0(q)[0] for q in traj.q])
+    flange = np.linalg.norm(np.gradient(pos, traj.dt, axis=0), axis=1)
+    assert np.max(np.abs(flange - reported)[inner]) > 0.02

@@ -7,6 +7,9 @@ plus ``[robot] payload_kg`` (a mass the model does not hold: the formula carries
 does not); m_R = M/2 + m_L (iso.robot_reduced_mass). Every output that evaluates the formula (the
 summary, the envelope, the risk map, scripts/pfl_comparison.py) takes these from here.
 
+A program's set_payload (robots.task.task_payload) is a body on the flange (run.scene), so it counts in m_L as
+carried; its set_tcp moves the point whose speed is reported from the flange site to the TCP.
+
 The TCP speeds (``tcp_speeds``) are the flange site's speed |J_site(q) qd| [mm/s], computed after the
 run from the recorded joint angles and speeds (forward kinematics of the robot's own model: exact for
 the recorded state, no finite difference): at the first contact (of the run, and of each body part)
@@ -18,6 +21,7 @@ TCP speed limit would have to allow for the run to go as it went (a reaction's r
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import mujoco
@@ -26,7 +30,9 @@ import numpy as np
 from ..human import iso
 from ..robots.derive import payload
 from ..robots.kinematics import kinematics
+from ..robots.program.task import flange_point
 from ..robots.registry import robot
+from ..robots.task import task_payload, task_tcp
 from ..sim.mjc import address
 from ..sim.speeds import site_speeds
 from .contact_pressure import pressure_speed
@@ -68,6 +74,7 @@ def robot_mass(cfg) -> RobotMass:
     """The formula's robot of scenario `cfg` (module docstring); a ConfigError for a robot that cannot load."""
     r = _robot(cfg)
     arm, carried = payload(r)
+    carried += task_payload(getattr(cfg, "task", None))[0]  # a program's set_payload: a body on the flange (run.scene)
     return RobotMass(r.name, arm, carried, float(cfg.robot.payload_kg))
 
 
@@ -81,7 +88,13 @@ def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
         return None
 
     kin = kinematics(r)
-    model, data = kin.model, mujoco.MjData(kin.model)
+    model = kin.model
+    tcp = task_tcp(getattr(cfg, "task", None))
+    if tcp is not None:  # a program's set_tcp: the speed of its TCP (the flange site moved there, on a copy)
+        model = copy.deepcopy(model)
+        model.site_pos[kin.site] = flange_point(r, tcp.position)[1]
+        model.site_sameframe[kin.site] = 0  # its frame no longer its body's (MuJoCo would not read site_pos)
+    data = mujoco.MjData(model)
     q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(kin.qpos_idx))
     qd = np.ascontiguousarray(qd, dtype=float).reshape(q.shape)
     out = np.empty(q.shape[0])

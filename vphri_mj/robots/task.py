@@ -172,6 +172,23 @@ def resolve_program(task, r, dt: float):
     return dataclasses.replace(task, durations=(end if task.durations is None else task.durations[0],))
 
 
+def task_payload(task) -> tuple[float, tuple[float, float, float]]:
+    """The payload a task's program sets (the heaviest set_payload: robots.program.task.payload), m [kg] and cog [m]
+    in the tool flange frame; (0, 0) for waypoints and a program without one."""
+    if task is None or task.program is None:
+        return 0.0, (0.0, 0.0, 0.0)
+    return program_task.payload(program_task.load(task.program))
+
+
+def task_tcp(task):
+    """The TCP of a task's program (its first move's set_tcp, a moves.Pose in the tool flange frame); None for
+    waypoints (the flange site) and a program without set_tcp."""
+    if task is None or task.program is None:
+        return None
+    pose = program_task.tcp(program_task.load(task.program))
+    return None if not any(pose.values) else pose
+
+
 def final_joints(task, r, dt: float) -> tuple[float, ...]:
     """Where a resolved task ends [rad]: its last joint waypoint (home with return_home), a program's last sample."""
     if task.program is not None:

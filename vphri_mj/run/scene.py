@@ -35,6 +35,9 @@ import numpy as np
 from ..core.errors import ConfigError
 from ..robots import models
 from ..robots.assets import model_path
+from ..robots.program.task import flange_point
+from ..robots.registry import robot
+from ..robots.task import task_payload
 from ..scenario.config import ScenarioConfig
 from ..scenario.parts import WALL_NAME, WallConfig
 from ..scenario.resolve import ResolvedScenario, resolve
@@ -64,7 +67,7 @@ def euler_to_quat(euler) -> np.ndarray:
 def needs_spec(cfg: ScenarioConfig) -> bool:
     """Whether the scene must be edited before compiling: a [[body]] table or a transient [wall] (a scene
     without a wall body: build_model sees it)."""
-    return bool(cfg.bodies) or (cfg.wall.enabled and cfg.wall.transient)
+    return bool(cfg.bodies) or (cfg.wall.enabled and cfg.wall.transient) or task_payload(cfg.task)[0] > 0.0
 
 
 #: The [wall]'s box where a scene has no body "wall": the bundled scenes' wall class (models/ur3/scene.xml:
@@ -101,6 +104,24 @@ def _make_transient(body, part: WallConfig, geom) -> None:
     for axis, name in ((1, 0, 0), "x"), ((0, 1, 0), "y"), ((0, 0, 1), "z"):
         body.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis), name=f"{prefix}_{name}",
                        stiffness=[k, 0.0, 0.0], damping=[c, 0.0, 0.0], armature=0.0)
+
+
+#: The body that carries a program's payload (set_payload) on the flange.
+PAYLOAD_BODY = "vphri_payload"
+
+
+def add_payload(spec: mujoco.MjSpec, cfg: ScenarioConfig) -> None:
+    """The payload a task's program sets (robots.task.task_payload: the heaviest set_payload, for the whole run) as a
+    point mass fixed to the flange at its centre of gravity: the plant carries it, and so does the controller's
+    inverse dynamics (its contact-free copy of this model)."""
+    mass, cog = task_payload(cfg.task)
+    if mass <= 0.0:
+        return
+    body, pos = flange_point(robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site), cog)
+    load = spec.body(body).add_body(name=PAYLOAD_BODY, pos=[float(v) for v in pos])
+    load.mass, load.inertia, load.explicitinertial = float(mass), [1e-6, 1e-6, 1e-6], True
+    load.ipos, load.iquat = [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]  # the mass at the body's origin (MjSpec's default
+    # inertial frame is not it: a body added at pos p had its centre of mass at 2 p)
 
 
 def add_parts(spec: mujoco.MjSpec, cfg: ScenarioConfig, path=None) -> None:
@@ -175,6 +196,7 @@ def build_model(cfg: ScenarioConfig, path, pictures: bool = True) -> mujoco.MjMo
     except Exception as exc:
         raise ConfigError(f"model: {path} could not be loaded: {exc}") from None
     add_parts(spec, cfg, path)
+    add_payload(spec, cfg)
     if not pictures:
         small_pictures(spec)
     try:

@@ -17,10 +17,13 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from ...core.errors import ConfigError
 from ..ik import check_range
+from ..kinematics import kinematics
+from .arm import FLANGE_TO_TOOL0
 from .parse import Program, ProgramError, parse
 from .plan import Trajectory, plan
 from .statements import Move, Pose, SetPayload, SetTcp
@@ -130,3 +133,15 @@ class SampledTrajectory:
         q[:] = tr.q[i] + f * (tr.q[i + 1] - tr.q[i])
         qd[:] = rate * (tr.qd[i] + f * (tr.qd[i + 1] - tr.qd[i]))
         qdd[:] = rate * rate * (tr.qdd[i] + f * (tr.qdd[i + 1] - tr.qdd[i]))
+
+
+def flange_point(r, point) -> tuple[str, np.ndarray]:
+    """Where a point given in UR's tool flange frame (DH frame 6: set_tcp's and set_payload's frame) [m] sits on the
+    robot: (the name of the flange site's body, the point in that body's frame [m])."""
+    kin = kinematics(r)
+    model, site = kin.model, kin.site
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(model.site_quat[site], float))
+    in_site = FLANGE_TO_TOOL0.get(r.name, np.eye(3)) @ np.asarray(point, float)
+    body = model.body(int(model.site_bodyid[site])).name
+    return body, np.asarray(model.site_pos[site], float) + rot.reshape(3, 3) @ in_site
