@@ -197,3 +197,35 @@ def test_set_tcp_speeds_are_the_tcps(tooled):
     pos = np.array([M.Arm(tooled.robot).tool0(q)[0] for q in traj.q])
     flange = np.linalg.norm(np.gradient(pos, traj.dt, axis=0), axis=1)
     assert np.max(np.abs(flange - reported)[inner]) > 0.02
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize("name", ["pick-place", "palletise"])
+def test_example_scenarios_resolve_and_pass_their_checks(name):
+    """examples/NAME.toml: the program read beside it, the body parts outside the arm at the start (the pre-run
+    checks pass), the program's payload on the flange."""
+    from vphri_mj.run.simulate import Scenario
+
+    res = resolve(scenario_io.load_scenario(EXAMPLES / f"{name}.toml"))
+    assert Path(res.config.task.program) == (EXAMPLES / f"{name}.script").resolve()
+    assert [b.body_region for b in res.config.bodies] == ["hand", "lower_arm"]
+    sc = Scenario(res)
+    sc.check()  # raises where a body part starts inside the arm or the timestep is unstable
+
+
+@pytest.mark.slow
+def test_vphri_run_example_from_a_copy(tmp_path):
+    """`vphri run examples/pick-place.toml` from a copy of examples/ (a fresh clone's): valid, both body parts
+    touched, within the limits (case A)."""
+    import json
+    import shutil
+
+    from vphri_mj import cli
+
+    shutil.copytree(EXAMPLES, tmp_path / "examples")
+    assert cli.main(["run", str(tmp_path / "examples" / "pick-place.toml"), "--out", str(tmp_path / "out")]) == 0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["valid"] and s["within_limits"]
+    assert all(p["episodes"] for p in s["body_parts"])
