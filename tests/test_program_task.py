@@ -229,3 +229,19 @@ def test_vphri_run_example_from_a_copy(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["valid"] and s["within_limits"]
     assert all(p["episodes"] for p in s["body_parts"])
+
+
+def test_segment_speed_scales_scale_each_move(tmp_path, stroke):
+    """task.segment_speed_scales on a program: move i's v and a times factor i (assess's search variable): the
+    movel at half its v runs its plateau at 0.125 m/s; a wrong count names the program's moves."""
+    cfg = resolve(scenario_io.load_scenario(scenario(tmp_path, task="segment_speed_scales = [1.0, 0.5]"))).config
+    traj, base = program(cfg), program(stroke.config)
+    w = traj.windows[1]
+    assert (w.v, w.a) == (0.125, 0.6) and traj.windows[0] == base.windows[0]
+    speed = traj.tool_speed()[int(w.start / traj.dt) + 2:int(w.end / traj.dt) - 2]
+    assert math.isclose(speed.max(), 0.125, rel_tol=1e-3)
+    assert cfg.task.durations[0] > stroke.config.task.durations[0]
+    with pytest.raises(ConfigError, match=r"3 factors for the program's 2 moves \(line 3, movej to start, line 4"):
+        resolve(scenario_io.load_scenario(scenario(tmp_path, task="segment_speed_scales = [1.0, 0.5, 1.0]")))
+    with pytest.raises(ConfigError, match=r"each in \(0, 1\]"):
+        scenario_io.load_scenario(scenario(tmp_path, task="segment_speed_scales = [1.0, 1.5]"))

@@ -37,7 +37,7 @@ from .program import task as program_task
 
 #: The waypoint task's fields that a program task leaves at their defaults: (name, default).
 WAYPOINT_ONLY = (("orientation", None), ("speed_scale", 0.5), ("dwell", 0.0), ("order", 6), ("return_home", True),
-                 ("joints", None), ("segment_speed_scales", None))
+                 ("joints", None))
 
 #: How far a derived value written in a file (task.durations) may be from the value derived again, relative [1].
 #: Each is a sum of square roots and quotients of the joint path and the robot's limits, computed in float64: the
@@ -145,6 +145,14 @@ def check_program_task(task) -> None:
             raise ConfigError(f"task.durations: a program's is one number, its run time [s] > 0 (derived: delete it), "
                               f"got {task.durations!r}")
         object.__setattr__(task, "durations", (float(d[0]),))
+    f = task.segment_speed_scales
+    if f is not None:  # a program's: one factor per move on its v and a (robots.program.task.scaled)
+        f = (f,) if isinstance(f, (int, float)) and not isinstance(f, bool) else f
+        if not (isinstance(f, (list, tuple)) and f and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                           and math.isfinite(x) and 0 < x <= 1 for x in f)):
+            raise ConfigError(f"task.segment_speed_scales: {task.segment_speed_scales!r}; a program's is one factor "
+                              "per move, each in (0, 1]: the move's v and a times it (t divided by it)")
+        object.__setattr__(task, "segment_speed_scales", tuple(float(x) for x in f))
 
 
 def program_end(task) -> float:
@@ -156,8 +164,9 @@ def program_end(task) -> float:
 
 
 def program_trajectory(task, r, dt: float):
-    """The planned trajectory (robots.moves.Trajectory) of a program task for robot r at the timestep dt [s]."""
-    return program_task.planned(task.program, r, task.home, dt)
+    """The planned trajectory (robots.moves.Trajectory) of a program task for robot r at the timestep dt [s], each
+    move's v and a times its task.segment_speed_scales factor where given."""
+    return program_task.planned(task.program, r, task.home, dt, task.segment_speed_scales)
 
 
 def resolve_program(task, r, dt: float):

@@ -86,9 +86,9 @@ class TaskConfig:
     joints: tuple[tuple[float, ...], ...] | None = param(None, unit="rad",
                                                          doc="the IK's joint waypoints [rad]; unset: solved (mink)")
     durations: tuple[float, ...] | None = param(
-        None, unit="s", doc="segment durations [s]: derived (shortest within the scaled limits)")
-    segment_speed_scales: tuple[float, ...] | None = param(None, unit="1",
-                                                           doc="per segment, x speed_scale [1]; unset: 1 for every one")
+        None, unit="s", doc="segment durations [s]: derived (shortest within the scaled limits; a program's run time)")
+    segment_speed_scales: tuple[float, ...] | None = param(
+        None, unit="1", doc="per segment, x speed_scale [1] (a program's: per move, x its v and a); unset: 1")
     program: str | None = param(None, doc="a URScript program (.script, relative to the scenario file) run from "
                                           "home instead of waypoints: its moves are the task (docs/programs.md)")
 

@@ -14,6 +14,7 @@ gains' peak load, figures, the flange path).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 
@@ -82,20 +83,40 @@ def tcp(program: Program) -> Pose:
 
 
 @functools.lru_cache(maxsize=8)
-def _planned(program: Program, r, home: tuple[float, ...], dt: float) -> Trajectory:
-    return plan(r, program.statements, np.asarray(home, float), dt=dt)
+def _planned(program: Program, r, home: tuple[float, ...], dt: float, scales: tuple | None = None) -> Trajectory:
+    if scales is None:
+        return plan(r, program.statements, np.asarray(home, float), dt=dt)
+    base = _planned(program, r, home, dt)
+    if len(scales) != len(base.windows):
+        raise ConfigError(f"task.segment_speed_scales: {len(scales)} factors for the program's {len(base.windows)} "
+                          f"moves ({', '.join(w.name for w in base.windows)}); one per move, each in (0, 1]")
+    return plan(r, scaled(program.statements, base, scales), np.asarray(home, float), dt=dt)
 
 
-def planned(path, r, home, dt: float) -> Trajectory:
+def scaled(statements, base: Trajectory, scales) -> tuple:
+    """The statements with move i's (base.windows[i]: the moves as planned, skipped ones left out) v and a times
+    scales[i] and its t divided by it: the same path, each move slower by its factor."""
+    factor = {w.line: f for w, f in zip(base.windows, scales, strict=True)}
+    if None in factor or len(factor) != len(base.windows):
+        raise ConfigError("task.segment_speed_scales: the program's moves need one line each (a program file's)")
+    out = []
+    for s in statements:
+        f = factor.get(s.line) if isinstance(s, Move) else None
+        out.append(s if f is None or f == 1.0 else dataclasses.replace(s, v=s.v * f, a=s.a * f, t=s.t / f))
+    return tuple(out)
+
+
+def planned(path, r, home, dt: float, scales=None) -> Trajectory:
     """The program of file `path` planned for robot `r` (a registry.Robot) from the joints `home` [rad], sampled
-    every dt [s]; once per process for the same file, robot, home and dt."""
+    every dt [s], move i's v and a times scales[i] where given (``scaled``); once per process for the same file,
+    robot, home, dt and scales."""
     program = load(path)
     home = tuple(float(v) for v in home)
     if len(home) != r.n:
         raise ConfigError(f"task.home: the {r.name} has {r.n} joints; expected {r.n} numbers, got {len(home)}")
     check_range(r, home, "task.home")
     try:
-        traj = _planned(program, r, home, float(dt))
+        traj = _planned(program, r, home, float(dt), None if scales is None else tuple(float(f) for f in scales))
     except ConfigError as exc:
         raise type(exc)(f"task.program: {Path(path).name}: {exc}") from None
     if not traj.windows:
