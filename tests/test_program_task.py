@@ -245,3 +245,15 @@ def test_segment_speed_scales_scale_each_move(tmp_path, stroke):
         resolve(scenario_io.load_scenario(scenario(tmp_path, task="segment_speed_scales = [1.0, 0.5, 1.0]")))
     with pytest.raises(ConfigError, match=r"each in \(0, 1\]"):
         scenario_io.load_scenario(scenario(tmp_path, task="segment_speed_scales = [1.0, 1.5]"))
+
+
+def test_a_changed_program_is_refused_by_its_recorded_run_time(stroke, tmp_path):
+    """The scenario.toml beside a run records the program's run time; the program file changed since (a slower
+    movel), reading it again is refused naming task.durations rather than running another program."""
+    text = write.scenario_to_toml(stroke, provenance=True)
+    script = Path(stroke.config.task.program)
+    copy = tmp_path / "stroke.script"
+    copy.write_text(script.read_text().replace("v=0.25", "v=0.2"))
+    (tmp_path / "again.toml").write_text(text.replace(str(script), str(copy)))
+    with pytest.raises(ConfigError, match=r"task.durations: .* is not the run time of the program"):
+        resolve(scenario_io.load_scenario(tmp_path / "again.toml"))

@@ -176,8 +176,9 @@ def resolve_program(task, r, dt: float):
     end = program_trajectory(task, r, dt).t_final
     if task.durations is not None and not same_derived(task.durations[0], end):
         raise ConfigError(f"task.durations: {task.durations[0]} s is not the run time of the program "
-                          f"{task.program} ({end} s at the timestep {dt} s): the program changed, or the timestep; "
-                          "the run time is derived, delete task.durations")
+                          f"{task.program} ({end} s at the timestep {dt} s): the program, "
+                          "task.segment_speed_scales or the timestep changed; the run time is derived, delete "
+                          "task.durations")
     return dataclasses.replace(task, durations=(end if task.durations is None else task.durations[0],))
 
 
