@@ -9,7 +9,14 @@ each waypoint. Both run in free motion (the wall disabled), case A. Printed per 
 largest distance from the straight line between its waypoints (planned and simulated), and each run's peak TCP
 speed (the summary's peak_tcp_speed_mm_s) and cycle time.
 
-    PYTHONPATH=. python scripts/program_vs_waypoints.py [PRESET] [--out DIR]
+With --safe I (the segment where the preset's hand is pressed: 4, the descent to place), the hand kept: the
+highest factor on that one segment's speed, up to 1 / speed_scale of the preset's (its joint limits), at which
+the run is valid and within the ISO/TS 15066 limits, by bisection to 1/64 of that range (the criterion of vphri
+assess, for this one body part and case A): waypoints, task.segment_speed_scales on the joint-space segment;
+movel, that move written 1 / speed_scale times faster (its t divided) and the factor on its v and a.
+And the TCP speed at the first contact there.
+
+    PYTHONPATH=. python scripts/program_vs_waypoints.py [PRESET] [--out DIR] [--safe I]
 
 docs/programs.md, "Waypoints against movel", gives the numbers of ur5e-pick-place-A.
 """
@@ -38,7 +45,8 @@ def off_line(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.linalg.norm(rel - np.outer(along, u), axis=1)))
 
 
-def program_text(res) -> str:
+def program_text(res, speedup: float = 1.0, only: int | None = None) -> str:
+    """The preset's cycle as movel (module docstring); segment `only` (all, if None) `speedup` times faster."""
     task, arm = res.config.task, M.Arm(res.robot)
     rv = M.matrix_to_rotvec(arm.tool0(np.asarray(task.home))[1])
     home_pos = arm.tool0(np.asarray(task.home))[0]
@@ -46,7 +54,7 @@ def program_text(res) -> str:
     lines = [f"def {res.config.name.replace('-', '_')}_movel():"]
     for i, (pt, dur) in enumerate(zip(points, task.durations, strict=True)):
         pose = ", ".join(f"{v:.6f}" for v in (*pt, *rv))
-        lines.append(f"  movel(p[{pose}], t={dur:.6f})")
+        lines.append(f"  movel(p[{pose}], t={dur / (speedup if only in (None, i) else 1.0):.6f})")
         if task.dwell and i < len(points) - 1:
             lines.append(f"  sleep({task.dwell:g})")
     lines.append("end")
@@ -57,8 +65,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("preset", nargs="?", default="ur5e-pick-place-A")
     ap.add_argument("--out", help="write the program here (default: a temporary folder)")
+    ap.add_argument("--safe", type=int, help="also the highest safe factor on this segment, the hand kept")
     args = ap.parse_args()
     cfg = vphri_mj.preset(args.preset)
+    hand = cfg.wall
     cfg = dataclasses.replace(cfg, case="A", wall=dataclasses.replace(cfg.wall, enabled=False))
     wp = resolve(cfg)
     text = program_text(wp)
@@ -96,6 +106,42 @@ def main() -> None:
         s = rec.summary_record
         print(f"{name:10s} peak TCP speed {s.peak_tcp_speed_mm_s:.1f} mm/s, cycle {float(rec['t'][-1]):.3f} s "
               f"(incl. 0.5 s settling)")
+    if args.safe is not None:
+        # the factor's range: up to 1 / speed_scale of the preset's speed (its joint limits) for both forms; the
+        # program written that much faster (its t divided), its factors in (0, 1] then read in the preset's units
+        top = 1.0 / wp.config.task.speed_scale
+        (out / "movel-fast.script").write_text(program_text(wp, top, only=args.safe))
+        fast = resolve(dataclasses.replace(mv.config, task=TaskConfig(home=wp.config.task.home,
+                                                                      program=str(out / "movel-fast.script")),
+                                           duration=None))
+        n = len(seg.starts)
+        for name, base, unit in (("waypoints", wp.config, 1.0), ("movel", fast.config, top)):
+            f, speed = safe_factor(base, hand, args.safe, n, top / unit)
+            print(f"{name:10s} segment {args.safe}: safe up to x{f * unit if f else 0:.3g} of the preset's speed, "
+                  f"TCP speed at the first contact {speed} mm/s")
+
+
+def safe_factor(base, hand, index: int, n: int, top: float = 1.0) -> tuple:
+    """(the highest factor in (0, top] on segment `index` at which the run with the hand is valid and within the
+    limits, to top/64; the TCP speed at the first contact there [mm/s]); (None, None) if none down to top/64."""
+    def run(f):
+        scales = tuple(f if i == index else 1.0 for i in range(n))
+        task = dataclasses.replace(base.task, segment_speed_scales=scales, durations=None)
+        cfg = dataclasses.replace(base, task=task, wall=hand, duration=None)
+        s = vphri_mj.simulate(resolve(cfg)).summary_record
+        return bool(s.valid and s.within_limits), s.tcp_speed_at_contact_mm_s
+
+    ok, speed = run(top)
+    if ok:
+        return top, speed
+    lo, hi, best = 0.0, top, (None, None)
+    for _ in range(6):
+        mid = (lo + hi) / 2
+        ok, speed = run(mid)
+        lo, hi = (mid, hi) if ok else (lo, mid)
+        if ok:
+            best = (mid, speed)
+    return best
 
 
 if __name__ == "__main__":
