@@ -340,3 +340,15 @@ def test_a_users_mjcf_carries_its_own_safety_defaults(tmp_path):
                                            'name="safety_tcp_force_limit_N" data="80 90"'))
     with pytest.raises(ConfigError, match='robot.model: <numeric name="safety_tcp_force_limit_N">.*expected 1'):
         vphri_mj.resolve(scenario_from_dict(base))
+
+
+def test_the_payload_sits_at_the_flange_site_even_where_the_site_is_offset_in_its_body():
+    """The Panda's attachment site is 0.107 m down its link: the payload's centre of mass must be at the site,
+    not at twice its offset (the compiler would put an unset ipos at the site's offset again)."""
+    m = payload_model(model_path("panda/panda"), 3.0, "attachment_site")
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "attachment_site")
+    load = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "vphri_payload")
+    assert np.linalg.norm(m.site_pos[site]) > 0.1  # the case this test is about
+    np.testing.assert_allclose(d.xipos[load], d.site_xpos[site], atol=1e-12)

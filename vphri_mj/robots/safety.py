@@ -117,6 +117,7 @@ def payload_model(path, payload_kg: float, site: str) -> mujoco.MjModel:
     load = body.add_body(name="vphri_payload", pos=s.pos)
     load.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], contype=0, conaffinity=0, mass=0.0)
     load.mass, load.inertia, load.explicitinertial = payload_kg, [1e-6, 1e-6, 1e-6], True
+    load.ipos = [0.0, 0.0, 0.0]  # at the body's origin, the site: left unset, the compiler puts it at s.pos again
     return spec.compile()
 
 
