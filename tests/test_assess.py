@@ -120,9 +120,13 @@ def test_the_search_finds_the_place_segment_and_recommended_re_runs_safe(assesse
     for name in ("assessment.json", "segment_speeds.csv", "recommended.toml", "run.json"):
         assert (out / name).is_file()
     assert json.loads((out / "assessment.json").read_text())["runs"] == doc["runs"]
-    # Segment 0 ends 10 cm above the hand's top (the place waypoint is 0.1 m lower): no contact at any speed.
+    # Segment 0 ends 10 cm above the hand's top (the place waypoint is 0.1 m lower): no contact at any speed, so
+    # it is not exercised (untested: no highest safe scale, no recommendation, the scenario's scale kept).
     s0, s1 = (seg["cases"]["B"] for seg in doc["segments"])
-    assert s0["status"] == "all-safe" and s0["runs"] == 2
+    assert s0["status"] == "not-exercised" and s0["runs"] == 2 and s0["highest_safe_scale"] is None
+    assert s0["exercised"] is False and s1["exercised"] is True and s1["status"] in ("found", "all-safe")
+    assert doc["not_exercised"] == [0] and a.not_exercised == (0,)
+    assert doc["segments"][0]["status"] == "not-exercised" and doc["segments"][0]["recommended_scale"] is None
     # The runs: at most 2 + bisections per search, one per distinct scenario.
     assert doc["runs"] <= 2 * evaluations_needed(A.LO, A.HI, 0.3)
     assert all(v["safe"] for v in doc["recommended_run"].values())
@@ -130,8 +134,11 @@ def test_the_search_finds_the_place_segment_and_recommended_re_runs_safe(assesse
     rows = list(csv.DictReader((out / "segment_speeds.csv").open()))
     assert [(r["segment"], r["case"]) for r in rows] == [("0", "B"), ("1", "B")]
     # recommended.toml is the scenario at the recommended scales; its cycle time their durations + dwell.
+    text = (out / "recommended.toml").read_text()
+    assert ("# Segment 0: NOT ASSESSED, the scenario's own scale 0.5 kept: not tested by any body part (no run of "
+            "any case touched one in it).") in text
     again = resolve(vphri_mj.load_scenario(out / "recommended.toml")).config
-    rec = [seg["recommended_scale"] for seg in doc["segments"]]
+    rec = [seg["recommended_scale"] or seg["scenario_scale"] for seg in doc["segments"]]
     assert again.task.speed_scale == 1.0 and list(again.task.segment_speed_scales) == rec
     assert doc["cycle_time_s"]["recommended"] == pytest.approx(sum(again.task.durations) + again.task.dwell,
                                                                rel=1e-12)
@@ -141,9 +148,10 @@ def test_a_faster_segment_has_a_proportionally_faster_tcp(assessed):
     """The path is fixed; a speed-bound segment's duration goes as 1/a, so its peak TCP speed as a: between
     a (speed-bound) and sqrt(a) (acceleration-bound) times the scenario's, by robots/task.py's closed form."""
     cfg, (_, doc, _) = assessed
-    seg = doc["segments"][0]
-    k = seg["recommended_scale"] / seg["scenario_scale"]
-    ratio = seg["recommended_tcp_speed_mm_s"] / seg["scenario_tcp_speed_mm_s"]
+    seg = doc["segments"][0]  # not exercised (no recommendation): segment 0 at the full rated speed instead
+    k = 1.0 / seg["scenario_scale"]
+    faster = A.tcp_peaks_mm_s(A.at_scales(cfg, "B", (1.0, doc["segments"][1]["scenario_scale"])))[0]
+    ratio = faster / seg["scenario_tcp_speed_mm_s"]
     # 4000 samples resolve the peak to 0.1 % (assess.tcp_peaks_mm_s).
     assert math.sqrt(k) * (1 - 2e-3) <= ratio <= k * (1 + 2e-3)
 

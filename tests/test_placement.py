@@ -63,13 +63,19 @@ def test_a_wall_out_of_reach_prints_no_contact_and_no_none(tmp_path, capsys):
 
 
 def test_a_part_no_motion_can_reach_is_said_to_be_out_of_reach(tmp_path, capsys):
-    """A position typed in mm puts the part hundreds of metres away: the run warns that no motion of the arm
-    can touch it (its box farther from the first joint than twice the arm's reach bound); a part merely beside
-    the path (2.8 m: within twice the UR3's 1.74 m bound) gets no warning."""
+    """A position typed in mm is refused before anything runs (exit 2, the key, the value and the unit: metres);
+    a part in metres but farther from the first joint than twice the arm's reach bound (1.74 m on the UR3: 7.6 m
+    here) runs with a warning that no motion of the arm can touch it; one merely beside the path (2.8 m) gets
+    none."""
     assert cli.main(["run", "paper-B", "--out", str(tmp_path / "o"), "--set", "wall.pos=[266.5, -366, 300]",
+                     "--set", "duration=0.05"]) == 2
+    err = capsys.readouterr().err
+    assert "wall.pos: [266.5, -366.0, 300.0] has 266.5 m, more than 10 m: the key is in metres (m)" in err
+    assert "[0.2665, -0.366, 0.3] m" in err
+    assert cli.main(["run", "paper-B", "--out", str(tmp_path / "q"), "--set", "wall.pos=[5.0, -6.0, 0.3]",
                      "--set", "duration=0.05"]) == 0
     err = capsys.readouterr().err
-    assert ("wall.pos: the part is 543 m from the arm's first joint, more than 2 x a bound on how far any arm point "
+    assert ("wall.pos: the part is 7.6 m from the arm's first joint, more than 2 x a bound on how far any arm point "
             "can be from a joint axis (1.74 m)") in err
     assert cli.main(["run", "paper-B", "--out", str(tmp_path / "p"), "--set", "wall.pos=[2.0, 2.0, 0.3]",
                      "--set", "duration=0.05"]) == 0

@@ -30,17 +30,18 @@ def _cmd_assess(args) -> int:
         rec = seg["recommended_scale"]
         if rec is not None:
             said = f"{rec:.3g} ({seg['recommended_tcp_speed_mm_s']:.0f} mm/s peak TCP)"
-        elif any(c["status"] == "none-safe" for c in seg["cases"].values()):
-            said = "none safe in the bracket"
         else:
-            said = "none: the segment is reached in no case"
+            said = f"none, {seg['status']}: {seg['note']}"
         print(f"  segment {seg['segment']}: scenario {seg['scenario_scale']:.3g}, recommended {said}")
     gen = doc.get("generated_parts")
     if gen:
         print(f"  body parts: none in the scenario, {gen['count']} generated ({len(gen['regions'])} regions x "
               f"{len(gen['mounts'])} mounts x {len(gen['positions'])} positions along the task), one run each")
     ct = doc["cycle_time_s"]
-    print(f"  cycle time: {ct['scenario']:.2f} s at the scenario's speeds, {ct['recommended']:.2f} s recommended")
+    print(f"  cycle time: {ct['scenario']:.2f} s at the scenario's speeds, "
+          + (f"{ct['recommended']:.2f} s recommended" if ct["recommended"] is not None else ct["why_none"]))
+    for w in doc["warnings"]:
+        print(f"  warning ({w['runs']} runs): {w['message']}", file=sys.stderr)
     for case, v in doc["recommended_run"].items():
         print(f"  recommended.toml, case {case}: {v['verdict']}")
     print(f"wrote {out}/ (assessment.json, segment_speeds.csv, recommended.toml, run.json, report.html, report.md)")

@@ -60,7 +60,8 @@ from .assessment import (
     worst_of,
 )
 from .parts import Part, generated_parts
-from .records import NOT_REACHED, RunRecord, evaluate, record_of, segment_outcome, windows
+from .reach import check_reach
+from .records import NOT_REACHED, RunRecord, captured_warnings, evaluate, record_of, segment_outcome, windows
 from .rounds import case_segment, decide
 from .scales import at_scales, base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
@@ -158,6 +159,8 @@ def check(cfg, cases, lo, hi, tol, parts=None) -> None:
     if hi > 1.0:  # a scale is the fraction of the rated joint speeds and accelerations a segment runs at
         raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} (a segment's speed scale is the fraction of "
                           "the joints' rated speeds and accelerations it runs at; 1 runs them at their ratings)")
+    if cfg.body_parts:  # a part no motion can reach would be "no contact", untested, in every segment
+        check_reach(cfg)
 
 
 def runs_at(runner: Runner, cfg, cases, parts: tuple[Part, ...], scales: tuple[float, ...]) -> dict[str, dict]:
@@ -172,7 +175,8 @@ def touched(records: dict[str, RunRecord], parts, win, i: int) -> tuple[list[Par
     """The generated `parts` whose runs (`records`, by part name) reached segment i, and of those the ones
     segment i's search runs, in this order: first the runs that failed or are invalid (no verdict: they bound
     it, and a failed run's time is unknown, so it counts in every segment), then those with contact episodes
-    that begin in segment i, the worst (largest ratio to its limit) first. A part that reached segment i
+    that begin in segment i, the worst (largest ratio to its limit) first (an invalid run charged to another segment,
+records.RunRecord.charged, is taken by its episodes). A part that reached segment i
     without contact in it at the scales of `records` is taken as untouched in it at every speed of the segment
     (the desired path is the same at every speed; only the tracking error differs)."""
     reached, keyed = [], []
@@ -182,11 +186,17 @@ def touched(records: dict[str, RunRecord], parts, win, i: int) -> tuple[list[Par
             continue
         reached.append(p)
         eps = [ep for _, ep in rec.in_segment(win, i)]
-        if rec.t_interp_end_s is None or not rec.valid:
+        if rec.t_interp_end_s is None or rec.charged(win, i):
             keyed.append(((0, 0.0, k), p))
         elif eps:
             keyed.append(((1, -max(ep.ratio or 0.0 for ep in eps), k), p))
     return reached, [p for _, p in sorted(keyed, key=lambda kp: kp[0])]
+
+
+def touched_count(records: dict[str, RunRecord], parts, win, i: int) -> int:
+    """How many of the generated `parts`' runs (`records`) touched a body part in segment i (an episode began in
+    it, valid run or not): none, and the segment was not tested in that case (Search.exercised)."""
+    return sum(bool(records[p.name].in_segment(win, i)) for p in parts)
 
 
 def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float, tol: float,
@@ -202,14 +212,17 @@ def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float,
     if parts is None:
         subjects: list[Part | None] = [None]
     else:
-        reached, subjects = touched(records, parts, windows(at_scales(cfg, case, base)), i)
-        counts = {"reached": bool(reached), "parts_reached": len(reached), "parts_searched": len(subjects)}
+        win = windows(at_scales(cfg, case, base))
+        reached, subjects = touched(records, parts, win, i)
+        counts = {"reached": bool(reached), "parts_reached": len(reached), "parts_searched": len(subjects),
+                  "parts_touched": touched_count(records, reached, win, i)}
         if not reached:
             return Search(case, i, SearchResult(Status.NONE_SAFE, lo, hi, tol, None, None, (), ()), **counts,
                           note=f"{NOT_REACHED} {i} with any of the {len(parts)} body parts (each stops it earlier)")
         if not subjects:
             return Search(case, i, SearchResult(Status.ALL_SAFE, lo, hi, tol, hi, None, (), ()), **counts,
-                          note=f"none of the {len(reached)} body parts that reach the segment is touched in it")
+                          note=f"none of the {len(reached)} body parts that reach the segment is touched in it "
+                               "(not exercised)")
 
     def runner_of(part: Part | None):
         def run(a: float):
@@ -250,8 +263,11 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
     generated ones: every part in every case on `runner`, and the run of each case's worst part (the largest
     ratio to a limit: the one the report draws) once more here for its series."""
     if parts is None:
-        results = {c: simulate(at_scales(cfg, c, recommended)) for c in cases}
-        runs = {c: {c: record_of(f"{c}:final", r)} for c, r in results.items()}
+        results, runs = {}, {}
+        for c in cases:
+            with captured_warnings() as warned:
+                results[c] = simulate(at_scales(cfg, c, recommended))
+            runs[c] = {c: record_of(f"{c}:final", results[c], tuple(warned))}
     else:
         runs = runs_at(runner, cfg, cases, parts, recommended)
         results = {}
@@ -262,8 +278,9 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         w = worst_of(worst)
         series = None
         if w is not None:
-            if parts is not None:
-                results[c] = simulate(at_scales(cfg, c, recommended, by_name[w.body_part]))
+            if parts is not None:  # the runner's run once more, for its series: its warnings counted there
+                with captured_warnings():
+                    results[c] = simulate(at_scales(cfg, c, recommended, by_name[w.body_part]))
                 in_process += 1
             r = results[c]
             series = Series(np.asarray(r.t), np.asarray(r[f"{w.run_part}_force_norm"]),
@@ -271,6 +288,19 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         win = windows(at_scales(cfg, c, recommended))
         out[c] = FinalRun(c, recs, final_verdict(recs, win, parts is not None), worst, w, series)
     return out, in_process
+
+
+def warnings_of(runner: Runner, finals: dict[str, FinalRun]) -> tuple[tuple[str, int], ...]:
+    """Every warning a run of the assessment logged, once, with the number of distinct runs that gave it (the
+    runner's runs and the final runs made in this process), most frequent first, then in the order first seen."""
+    counts: dict[str, int] = {}
+    recs = [fut.result() for fut in list(runner.futures.values()) if runner.executor.finished(fut)]
+    recs += [r.as_dict() for f in finals.values() for k, r in f.runs.items() if r.key.endswith(":final")]
+    for rec in recs:
+        for w in rec.get("warnings") or ():
+            counts[w] = counts.get(w, 0) + 1
+    order = list(counts)
+    return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]))))
 
 
 def _lowered(recommended, base) -> tuple[float, ...]:
@@ -315,9 +345,10 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
             failing = {}
             for c, f in finals.items():
                 bad = [k for k, r in f.runs.items() if not r.safe]
-                if bad:
+                if bad:  # the segments it made contact in, and those an invalid run broke in (records.charged)
                     win = windows(at_scales(cfg, c, rec))
-                    failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)}),
+                    failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)
+                                          + f.runs[k].broke_in(win)}),
                                   None if generated is None else [p for p in generated if p.name in bad])
             if not any(segs for segs, _ in failing.values()):
                 break
@@ -340,7 +371,7 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
     def tcp(s: Search) -> float | None:
         """The peak TCP speed at a search's highest safe scale, the others at the scenario's (a segment's desired
         motion depends on its own scale alone: rest to rest)."""
-        safe = s.result.safe_scale
+        safe = s.safe_scale
         if safe is None:
             return None
         key = (s.case, s.segment, safe)
@@ -355,10 +386,12 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
                              rec_tcp[i] if recommended[i] is not None else None,
                              tuple(case_segment(s, refined, base, tcp) for s in first if s.segment == i))
                      for i in range(n))
+    scenario_ct = windows(at_scales(cfg, cfg.case, base))[-1][1]
+    not_safe = any(s.status == "none-safe" for s in segments)  # recommended.toml NOT SAFE: no cycle time to give
     return Assessment(
         config=cfg, cases=tuple(cases), lo=lo, hi=hi, tol=tol, base=base, parts=generated,
         screening_runs=0 if generated is None else len(generated) * len(cases), segments=segments,
         refinements=tuple(refinements), finals=finals, recommended_config=recommended_config,
-        cycle_time_s=(windows(at_scales(cfg, cfg.case, base))[-1][1], windows(recommended_config)[-1][1]),
+        cycle_time_s=(scenario_ct, None if not_safe else windows(recommended_config)[-1][1]),
         runs=runner.count, runs_in_process=in_process, run_counts=None if generated is None else tuple(runner.tally()),
-        wall_time_s=time.perf_counter() - t0)
+        wall_time_s=time.perf_counter() - t0, warnings=warnings_of(runner, finals))

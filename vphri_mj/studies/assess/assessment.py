@@ -15,8 +15,15 @@ import dataclasses
 from typing import Any
 
 from .parts import Part
-from .records import NOT_REACHED, RunRecord, Window
+from .records import NOT_REACHED, RunRecord, Window, folded
 from .search import SearchResult, Status, Verdict
+
+#: The re-run's verdict where it touched no body part at all: nothing over a limit, and nothing tested.
+UNTOUCHED = "no body part touched in the re-run: nothing over a limit, and nothing tested (no verdict of safe)"
+
+#: The status of a segment (and of a segment in one case) that no run touched a body part in: not tested, so no
+#: highest safe scale and never "safe" (a segment is exercised if any case's runs touched a part in it).
+NOT_EXERCISED = "not-exercised"
 
 #: What the outputs say of the search (assessment.json's "search", the report).
 SCALE = "fraction of the robot's rated joint speed and acceleration limits, per segment"
@@ -49,6 +56,8 @@ class Search:
     parts_searched: int | None = None
     #: Said instead of the result's summary where no run was made (generated parts: none reached or touched).
     note: str = ""
+    #: Generated body parts: how many of their runs at the other segments' scales touched a body part in it.
+    parts_touched: int | None = None
 
     @property
     def not_reached(self) -> bool:
@@ -63,13 +72,46 @@ class Search:
             for e in self.result.evaluations)
 
     @property
+    def exercised(self) -> bool:
+        """Whether any run of the search touched a body part in its segment (an episode began in it, valid run or
+        not; records.segment_outcome's ``touched``; an outcome without it: an unsafe verdict, which only a contact
+        gives), or, with generated parts, any part's run at the other segments' scales did. A search that never
+        touched anything tested nothing: its "safe" is no verdict (NOT_EXERCISED)."""
+        if self.parts_touched:
+            return True
+        for e in self.result.evaluations:
+            d = e.outcome.detail
+            if isinstance(d, dict) and "touched" in d:
+                if d["touched"]:
+                    return True
+            elif e.outcome.verdict is Verdict.UNSAFE:
+                return True
+        return False
+
+    @property
     def said(self) -> str:
-        """The search in one sentence (its note where it made no run)."""
+        """The search in one sentence (its note where it made no run; what it did not test where it touched
+        nothing)."""
+        if self.status == NOT_EXERCISED:
+            runs = len(self.result.evaluations)
+            bad = len(self.result.invalid)
+            return (self.note + "; " if self.note else "") + (
+                f"not exercised: no body part was touched in the segment in any of the search's {runs} runs"
+                + (f" ({bad} of them invalid: {folded(self.result.invalid[0].outcome.reason)[0]})" if bad else "")
+                + ": no highest safe scale (not tested)")
         return self.note or self.result.summary()
 
     @property
     def status(self) -> str:
-        return "not-reached" if self.not_reached else self.result.status.value
+        """"not-reached", NOT_EXERCISED, or the search's own status (search.Status)."""
+        if self.not_reached:
+            return "not-reached"
+        return NOT_EXERCISED if not self.exercised else self.result.status.value
+
+    @property
+    def safe_scale(self) -> float | None:
+        """The highest safe scale, None where the segment is not reached or not exercised (nothing was tested)."""
+        return self.result.safe_scale if self.status not in ("not-reached", NOT_EXERCISED) else None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,6 +156,30 @@ class Segment:
     recommended_scale: float | None
     recommended_tcp_speed_mm_s: float | None
     cases: tuple[CaseSegment, ...]
+
+    @property
+    def exercised_in(self) -> tuple[str, ...]:
+        """The cases in which a run touched a body part in the segment (their deciding round's search)."""
+        return tuple(cs.case for cs in self.cases if any(r.search.exercised for r in cs.rounds))
+
+    @property
+    def status(self) -> str:
+        """NOT_EXERCISED where no run of any case touched a body part in it (or no case reached it); "none-safe"
+        where an exercised case has no safe scale; "recommended" where it has a recommended scale."""
+        if not self.exercised_in:
+            return NOT_EXERCISED
+        return "recommended" if self.recommended_scale is not None else "none-safe"
+
+    @property
+    def note(self) -> str:
+        """Why a segment has no recommendation, in words (empty where it has one)."""
+        if self.status == NOT_EXERCISED:
+            reached = [cs.case for cs in self.cases if cs.decided.search.status != "not-reached"]
+            return ("not assessed: reached in no case (the task stops before it)" if not reached else
+                    "not assessed: no body part was touched in it by any run of any case (not tested); the "
+                    "scenario's speed kept")
+        return ("no safe speed in the bracket: the scenario's speed kept (NOT SAFE)" if self.status == "none-safe"
+                else "")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -210,6 +276,27 @@ class Assessment:
     runs_in_process: int
     run_counts: tuple[dict, ...] | None
     wall_time_s: float
+    #: Every warning any run of the assessment logged, once, with the number of distinct runs that gave it.
+    warnings: tuple[tuple[str, int], ...] = ()
+
+    @property
+    def not_exercised(self) -> tuple[int, ...]:
+        """The segments no run of any case touched a body part in (Segment.status NOT_EXERCISED): not assessed."""
+        return tuple(s.index for s in self.segments if s.status == NOT_EXERCISED)
+
+    @property
+    def not_safe(self) -> tuple[int, ...]:
+        """The segments with no safe speed in the bracket (recommended.toml calls them NOT SAFE)."""
+        return tuple(s.index for s in self.segments if s.status == "none-safe")
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        """The full text of every reason the outputs fold (records.folded), once each, in order: the appendix."""
+        texts = [t for seg in self.segments for cs in seg.cases for r in cs.rounds
+                 for t in (r.search.said, *(e.outcome.reason for e in r.search.result.evaluations))]
+        texts += [r.search.said for r in self.refinements]
+        texts += [w.reason for f in self.finals.values() for w in f.worst_episodes]
+        return tuple(dict.fromkeys(full for full in (folded(t)[1] for t in texts) if full))
 
     @property
     def safe(self) -> bool:
@@ -232,12 +319,16 @@ def final_verdict(runs: dict[str, RunRecord], win: list[Window], generated: bool
         why = (f"safe by construction{' for the segments it ran' if unrun else ''}: a valid run, every body part "
                "within its limits" if safe else
                "not safe: " + (f"invalid run ({'; '.join(r.reasons)})" if not r.valid else str(r.verdict)))
+        if safe and not any(p.episodes for p in r.parts):
+            why = UNTOUCHED
         if unrun:
             why += (f"; in this re-run of recommended.toml the task stopped at {r.t_interp_end_s:.3f} s of its time (a "
                     f"reaction's stop that did not release), so segments {', '.join(map(str, unrun))} are not run in "
                     "this case")
         return FinalVerdict(safe, r.valid, r.within_limits, why, unrun)
-    if safe:
+    if safe and not any(p.episodes for r in runs.values() for p in r.parts):
+        why = UNTOUCHED
+    elif safe:
         why = f"safe by construction: each of the {n} body parts a valid run within its limits"
     else:
         why = "not safe: " + "; ".join(
@@ -280,11 +371,11 @@ def worst_of(worst: tuple[WorstEpisode, ...]) -> WorstEpisode | None:
 
 
 def recommend(searches, n: int) -> list[float | None]:
-    """Per segment: the lowest highest-safe scale over the cases that reach it; None if one of them has
-    no safe scale in the bracket, or none reaches it."""
+    """Per segment: the lowest highest-safe scale over the cases that reach it and touched a body part in it
+    (Search.exercised); None if one of them has no safe scale in the bracket, or none reaches or exercises it."""
     recommended = []
     for i in range(n):
-        found = [s.result for s in searches if s.segment == i and not s.not_reached]
+        found = [s.result for s in searches if s.segment == i and s.status not in ("not-reached", NOT_EXERCISED)]
         recommended.append(None if not found or any(r.status is Status.NONE_SAFE for r in found)
                            else min(r.safe_scale for r in found))
     return recommended

@@ -9,15 +9,27 @@ simulates a scenario on a worker (local process or Dask) and returns the record 
 
 ``segment_outcome(record, windows, i)`` turns a record into the search's Outcome for segment ``i``: only the
 episodes that begin while the task is in that segment (its motion and the dwell after it, on the task's own
-interpolation time, so a freeze does not move an episode into another segment) count. A run that is invalid,
-failed, or never reached segment ``i`` (the task frozen before it) gives no verdict on it: INVALID, with the
-reason. A run whose task stopped within segment ``i`` (a reaction froze it on a contact there) is judged on the
-episodes it made, and the reason says where it stopped.
+interpolation time, so a freeze does not move an episode into another segment) count. An invalid run is charged
+where it broke, as a contact episode is: each validity reason's first break (analysis/validity.py
+``invalid_reason_times_s``) is placed on the task's interpolation time, and the run gives no verdict (INVALID,
+with the reasons charged there) on the segments its reasons broke in; a segment in which none of them broke is
+judged on its own episodes, the break elsewhere said in the reason (segments are rest to rest: assess.py). A
+reason whose time is unknown (a run that failed, the robot's rated speeds unknown: ``GLOBAL_RULES``) is charged to
+every segment. A run that never reached segment ``i`` (the task frozen before it) gives no verdict on it: INVALID,
+with the reason. A run whose task stopped within segment ``i`` (a reaction froze it on a contact there) is judged
+on the episodes it made, and the reason says where it stopped. Every outcome's detail says whether the run
+touched a body part in the segment (``touched``: an episode began in it, valid run or not): a segment no run
+touched was not tested (assessment.Search.exercised).
+
+``folded(reason)`` is a reason short enough for a table cell (a diverged run's message is ~1000 characters):
+its rule and the exception's type, the full text kept for an appendix.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import logging
 from typing import Any
 
 import numpy as np
@@ -32,6 +44,12 @@ from .search import Outcome, Verdict
 TIME_EPS = 1e-9
 #: How the reason of a run that never got to a segment begins (assess.not_reached reads it).
 NOT_REACHED = "the task never reached segment"
+
+#: Validity reasons that hold for the whole run, whatever their recorded time: a run that diverged (its record has
+#: no time) and a robot without rated joint speeds (no motion of it can be vouched for: analysis/validity.py).
+GLOBAL_RULES = ("diverged:", "not run:", "joint speed: the robot's rated joint speeds are unknown")
+#: A reason longer than this [characters] is folded for a table cell (``folded``): two lines of a report's table.
+FOLD_AT = 160
 
 #: A segment's window on the task's interpolation time: (start, end of motion, end of the window) [s].
 Window = tuple[float, float, float]
@@ -93,6 +111,10 @@ class RunRecord:
     t_interp_end_s: float | None
     within_limits: bool | None = None
     verdict: str | None = None
+    #: Per reason, the task's interpolation time at which its rule first broke [s] (None: unknown).
+    reason_times_interp_s: tuple[float | None, ...] = ()
+    #: The warnings the run logged (vphri_mj's logger, WARNING and above), each once per run, in order.
+    warnings: tuple[str, ...] = ()
 
     @property
     def safe(self) -> bool:
@@ -112,6 +134,19 @@ class RunRecord:
         """The segments in which the run's contact episodes begin."""
         return [i for i in range(len(win)) if self.in_segment(win, i)]
 
+    def charged(self, win: list[Window], i: int) -> tuple[str, ...]:
+        """The validity reasons charged to segment i (module docstring): those that first broke in its window,
+        and every reason whose time is unknown or that holds for the whole run (GLOBAL_RULES)."""
+        times = self.reason_times_interp_s if len(self.reason_times_interp_s) == len(self.reasons) else ()
+        if not times:
+            return self.reasons
+        return tuple(r for r, t in zip(self.reasons, times, strict=True)
+                     if t is None or r.startswith(GLOBAL_RULES) or segment_of(win, t) == i)
+
+    def broke_in(self, win: list[Window]) -> list[int]:
+        """The segments an invalid run is charged to (every one where a reason's time is unknown)."""
+        return [i for i in range(len(win)) if self.charged(win, i)] if not self.valid else []
+
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready data (what a worker sends back; ``from_dict`` reads it)."""
         return dataclasses.asdict(self)
@@ -121,13 +156,67 @@ class RunRecord:
         parts = tuple(PartRecord(p["name"], p["body_region"], p["mount"], p["within_limits"],
                                  tuple(EpisodeRecord(**ep) for ep in p["episodes"])) for p in d["parts"])
         return cls(d["key"], d["valid"], tuple(d["reasons"]), parts, d["t_interp_end_s"], d.get("within_limits"),
-                   d.get("verdict"))
+                   d.get("verdict"), tuple(d.get("reason_times_interp_s") or ()), tuple(d.get("warnings") or ()))
 
 
-def record_of(key: str, r) -> RunRecord:
-    """The record of a simulated run (an analysis.result.Result)."""
+def segment_of(win: list[Window], t_interp: float) -> int:
+    """The segment whose window holds the task's interpolation time `t_interp` [s] (before the first: 0)."""
+    return max([0] + [i for i, (lo, _, _) in enumerate(win) if t_interp >= lo - TIME_EPS])
+
+
+def folded(reason: str) -> tuple[str, str | None]:
+    """(a reason short enough for a table cell, the full text if it was folded, else None): a reason over FOLD_AT
+    characters keeps its rule (the text up to its second colon: "invalid run: diverged") and, for a failed run,
+    the exception's type, and says that the full text is in the appendix."""
+    if len(reason) <= FOLD_AT:
+        return reason, None
+    head = reason.split("; ")[0]
+    parts = head.split(": ")
+    short = ": ".join(parts[:3]) if len(parts) > 2 and parts[1] in ("diverged", "not run") else ": ".join(parts[:2])
+    if len(short) > FOLD_AT:
+        short = short[:FOLD_AT - 3].rstrip() + "..."
+    return short + " (the full text: the appendix)", reason
+
+
+class _Collect(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        msg = record.getMessage()
+        if msg not in self.messages:
+            self.messages.append(msg)
+
+
+@contextlib.contextmanager
+def captured_warnings():
+    """Collect what vphri_mj's logger warns of (WARNING and above) while the block runs, each message once, in a
+    list it yields; the messages are not printed meanwhile (the assessment gives each once, with its count)."""
+    logger = logging.getLogger("vphri_mj")
+    handler, propagate, handlers = _Collect(), logger.propagate, list(logger.handlers)
+    logger.propagate = False
+    for h in handlers:
+        logger.removeHandler(h)
+    logger.addHandler(handler)
+    try:
+        yield handler.messages
+    finally:
+        logger.removeHandler(handler)
+        for h in handlers:
+            logger.addHandler(h)
+        logger.propagate = propagate
+
+
+def record_of(key: str, r, warned: tuple[str, ...] = ()) -> RunRecord:
+    """The record of a simulated run (an analysis.result.Result); `warned` the warnings it logged."""
     s = r.summary()
     t, t_interp = np.asarray(r.t), np.asarray(r["t_interp"])
+
+    def interp_at(when: float | None) -> float | None:
+        if when is None:
+            return None
+        return float(t_interp[min(int(np.searchsorted(t, when - TIME_EPS)), len(t) - 1)])
     parts = []
     for p in s.get("body_parts") or ():
         eps = []
@@ -135,19 +224,24 @@ def record_of(key: str, r) -> RunRecord:
             k = min(int(np.searchsorted(t, ep["start_s"] - TIME_EPS)), len(t) - 1)
             eps.append(EpisodeRecord.of(j, ep, t_interp[k]))
         parts.append(PartRecord(p["name"], p.get("body_region"), p.get("mount"), p.get("within_limits"), tuple(eps)))
-    return RunRecord(key, bool(s.get("valid")), tuple(s.get("invalid_reasons") or ()), tuple(parts),
-                     float(t_interp[-1]), s.get("within_limits"), s.get("verdict"))
+    reasons = tuple(s.get("invalid_reasons") or ())
+    times = tuple(s.get("invalid_reason_times_s") or ())
+    times = times if len(times) == len(reasons) else (None,) * len(reasons)
+    return RunRecord(key, bool(s.get("valid")), reasons, tuple(parts), float(t_interp[-1]), s.get("within_limits"),
+                     s.get("verdict"), tuple(interp_at(w) for w in times), tuple(warned))
 
 
 def evaluate(item: tuple[str, Any]) -> dict[str, Any]:
     """Simulate one scenario: its RunRecord as data (``RunRecord.from_dict``). Never raises (but KeyboardInterrupt)."""
     key, cfg = item
-    try:
-        r = simulate(cfg)
-    except Exception as exc:  # a failed run is a result: never a verdict
-        what = "diverged" if isinstance(exc, SimulationError) else "not run"
-        return RunRecord(key, False, (f"{what}: {type(exc).__name__}: {exc}",), (), None).as_dict()
-    return record_of(key, r).as_dict()
+    with captured_warnings() as warned:
+        try:
+            r = simulate(cfg)
+        except Exception as exc:  # a failed run is a result: never a verdict
+            what = "diverged" if isinstance(exc, SimulationError) else "not run"
+            return RunRecord(key, False, (f"{what}: {type(exc).__name__}: {exc}",), (), None,
+                             reason_times_interp_s=(None,), warnings=tuple(warned)).as_dict()
+        return record_of(key, r, tuple(warned)).as_dict()
 
 
 def windows(cfg) -> list[Window]:
@@ -162,9 +256,17 @@ def windows(cfg) -> list[Window]:
 
 
 def segment_outcome(record: RunRecord, win: list[Window], i: int, detail: dict) -> Outcome:
-    """The search's Outcome of segment i from one run's record (module docstring); `detail` is carried."""
+    """The search's Outcome of segment i from one run's record (module docstring); `detail` is carried, with
+    ``touched`` (whether an episode of the run began in the segment) added."""
+    detail = {**detail, "touched": bool(record.in_segment(win, i))}
+    elsewhere = ""
     if not record.valid:
-        return Outcome(Verdict.INVALID, "invalid run: " + "; ".join(record.reasons), detail=detail)
+        here = record.charged(win, i)
+        if here:
+            return Outcome(Verdict.INVALID, "invalid run: " + "; ".join(here), detail=detail)
+        where = sorted(set(record.broke_in(win)))
+        elsewhere = (f"; the run is invalid from a break in segment{'s' if len(where) > 1 else ''} "
+                     f"{', '.join(map(str, where))} (charged there)")
     end = record.t_interp_end_s
     if end is None or end < win[i][0] + TIME_EPS:
         run = f"in the search's run {detail['run']}" if detail.get("run") else "in this run"
@@ -173,7 +275,7 @@ def segment_outcome(record: RunRecord, win: list[Window], i: int, detail: dict) 
     # Stopped within segment i (a reaction froze the task on a contact of this segment): judged on the
     # episodes it made, the stop said in the reason.
     stopped = (f"; the task stopped in the segment at {end:.3f} s of {win[i][1]:.3f} s"
-               if end < win[i][1] - TIME_EPS else "")
+               if end < win[i][1] - TIME_EPS else "") + elsewhere
     found = record.in_segment(win, i)
     if any(ep.within is None for _, ep in found):
         return Outcome(Verdict.INVALID, "an episode without a verdict", detail=detail)

@@ -23,8 +23,18 @@ from ...report.document import Image, KeyValues, Paragraph, Preformatted, Report
 from ...report.html import write_html
 from ...report.markdown import write_markdown
 from ...robots.assets import model_record
-from .assessment import GENERATED_HOW, OTHERS_HELD, RECOMMENDED_HOW, Assessment, Refinement, WorstEpisode, positions
+from .assessment import (
+    GENERATED_HOW,
+    NOT_EXERCISED,
+    OTHERS_HELD,
+    RECOMMENDED_HOW,
+    Assessment,
+    Refinement,
+    WorstEpisode,
+    positions,
+)
 from .figures import risk_map, worst_figure
+from .records import folded
 from .search import evaluations_needed, grid_evaluations
 
 STANDARD = ("ISO/TS 15066:2016 Annex A, Table A.2 (quasi-static force limit, effective spring constant and "
@@ -100,9 +110,9 @@ def region_rows(a: Assessment) -> tuple[tuple, ...]:
                 if crit == FORBIDDEN:  # a free skull or face touched: over whatever the force (iso.forbidden)
                     crit = "no contact permitted (no transient contact with a free head)"
                 where = w.position
-            elif valid:
-                limit, worst, unit = iso.transient_limit_N(region, mount), 0.0, "N"
-                margin, crit, where = 1.0, "no contact", ""
+            elif valid:  # never touched at the recommended speeds: no margin to claim (not tested there)
+                limit, worst, unit = iso.transient_limit_N(region, mount), None, "N"
+                margin, crit, where = None, "not touched at the recommended speeds (no margin: untested)", ""
             else:
                 limit, worst, unit, margin, crit, where = None, None, "", None, "no valid run", ""
             rows.append((region, mount, case, limit, worst, unit, margin, crit, where, *runs))
@@ -111,7 +121,7 @@ def region_rows(a: Assessment) -> tuple[tuple, ...]:
 
 def _reason(search) -> str | None:
     b = search.result.bound
-    return None if b is None else b.outcome.reason
+    return None if b is None else folded(b.outcome.reason)[0]
 
 
 def speed_rows(a: Assessment) -> tuple[tuple, ...]:
@@ -119,14 +129,14 @@ def speed_rows(a: Assessment) -> tuple[tuple, ...]:
     with the round that decided it (rounds.py: the refinement's own bound where a refinement lowered it)."""
     rows = []
     for seg in a.segments:
-        reached = {cs.case: cs for cs in seg.cases if cs.decided.search.status != "not-reached"}
+        reached = {cs.case: cs for cs in seg.cases if cs.decided.search.status not in ("not-reached", NOT_EXERCISED)}
         skipped = sorted({cs.case for cs in seg.cases} - set(reached))
-        note = f" (not reached in case {', '.join(skipped)}: the task stops earlier)" if skipped else ""
+        note = f" (not reached or not exercised in case {', '.join(skipped)})" if skipped else ""
         if not reached:
             rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, None, None, None,
-                         "not reached in any case: the scenario's speed kept, unassessed", None))
+                         f"{seg.status}: {seg.note}", None))
             continue
-        case, c = min(reached.items(), key=lambda kv: kv[1].decided.search.result.safe_scale or 0.0)
+        case, c = min(reached.items(), key=lambda kv: kv[1].decided.search.safe_scale or 0.0)
         b = _reason(c.decided.search)
         rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, seg.recommended_scale,
                      seg.recommended_tcp_speed_mm_s, case, ("whole bracket safe" if b is None else b) + note,
@@ -142,19 +152,21 @@ def case_rows(a: Assessment) -> tuple[tuple, ...]:
         for cs in seg.cases:
             d, first = cs.decided, cs.rounds[0]
             b = _reason(d.search)
-            why = b if b else d.search.said if d.search.status == "not-reached" else "whole bracket safe"
-            rows.append((seg.index, cs.case, d.search.status, d.search.result.safe_scale, d.tcp_speed_mm_s, why,
+            why = (folded(d.search.said)[0] if d.search.status in ("not-reached", NOT_EXERCISED) else b if b else
+                   "whole bracket safe")
+            rows.append((seg.index, cs.case, d.search.status, d.search.safe_scale, d.tcp_speed_mm_s, why,
                          cs.decided_by,
-                         first.search.result.safe_scale if cs.decided_by != first.label else None))
+                         first.search.safe_scale if cs.decided_by != first.label else None))
     return tuple(rows)
 
 
 def _refined(r: Refinement) -> Paragraph:
+    change = ("still no safe speed in the bracket" if r.was is None and r.now is None else
+              f"the recommendation {'lowered' if r.now != r.was else 'kept'} from {r.was} to {r.now}")
     return Paragraph(f"Refinement {r.round} (case {r.case}): segment {r.segment} searched again with the "
                      f"other segments at their recommended scales, since the recommendation's re-run was not safe: "
-                     f"{r.search.said}; the recommendation {'lowered' if r.now != r.was else 'kept'} from "
-                     f"{r.was} to {r.now} (Tables 2 and 3 give the value and the bound of the round that "
-                     "decides it).")
+                     f"{folded(r.search.said)[0]}; {change} (Tables 2 and 3 give the value and the bound of the round "
+                     "that decides it).")
 
 
 def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
@@ -240,9 +252,10 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
               formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
                        "first round's scale [-]": fixed(4)}),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
-                   ("cycle time at the recommended speeds [s]", recommended_ct),
+                   ("cycle time at the recommended speeds [s]", recommended_ct if recommended_ct is not None else
+                    f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)"),
                    ("cycle time change, recommended - scenario [s] (negative: faster)",
-                    recommended_ct - scenario_ct)), caption="Cycle time"),
+                    recommended_ct - scenario_ct if recommended_ct is not None else "none")), caption="Cycle time"),
     ), page_break=True)
     forces = Section("The worst episodes", tuple(figures))
     assumptions = Section("Assumptions", (
@@ -254,13 +267,22 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                   "('Valid runs only'): an invalid run gives no verdict and bounds the search from above."),
         *(Paragraph(t) for t in CANNOT_SEE),
     ))
+    notes = Section("Warnings and notes", (
+        Table(("warning", "runs"), tuple(a.warnings), caption="Every warning a run of the assessment gave, once, with "
+                                                              "the number of runs that gave it")
+        if a.warnings else Paragraph("No run gave a warning."),
+        *((Paragraph("Not exercised (not assessed, the scenario's speed kept): segments "
+                     f"{', '.join(map(str, a.not_exercised))}: no run of any case touched a body part in them."),)
+          if a.not_exercised else ()),
+        *(Preformatted(t, caption=f"Note {k + 1}: a reason folded in the tables") for k, t in enumerate(a.notes)),
+    ))
     reproduce = Section("Reproduce", (Preformatted(shlex.join(command), caption="The command that wrote this "
                                                                                 "report"),))
     prov = Section("Provenance", (KeyValues(tuple((k, v if not isinstance(v, (list, dict)) else json.dumps(v))
                                                   for k, v in run_json.items()), caption="run.json"),))
     return Report(title=f"Collision assessment: {cfg.name}",
                   subtitle="vphri assess: the safe speed of every task segment, simulated (ISO/TS 15066 Annex A)",
-                  scope=scope, sections=(verdicts, speeds, risk, forces, assumptions, reproduce, prov))
+                  scope=scope, sections=(verdicts, speeds, risk, forces, assumptions, notes, reproduce, prov))
 
 
 def write_report(directory: Path, a: Assessment, command: list[str], run_json: dict) -> list[Path]:

@@ -6,10 +6,10 @@ made contact in are searched again with the others at their recommended scales (
 assess.refine). A refinement that finds a lower scale (or no safe one) than the value so far replaces it: the
 value, its TCP speed, the bound that limits it and the search's summary are then that refinement's, and
 ``decided_by`` names it. A refinement that finds the same or a higher scale changes nothing (the earlier
-round's bound still limits the value), and one whose runs never reach the segment has no say (as in the
-first round, Search.not_reached). The recommendation is the lowest decided value over the cases
-(assessment.recommend of the deciding searches). The first round's own value is kept in the outputs only
-labelled as such (``rounds``, ``first_round_highest_safe_scale``).
+round's bound still limits the value), and one whose runs never reach the segment, or touch no body part in it,
+has no say (as in the first round, Search.not_reached, Search.exercised). The recommendation is the lowest
+decided value over the cases (assessment.recommend of the deciding searches). The first round's own value is
+kept in the outputs only labelled as such (``rounds``, ``first_round_highest_safe_scale``).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from .assessment import CaseSegment, Round, Search
+from .assessment import NOT_EXERCISED, CaseSegment, Round, Search
 from .search import Status
 
 #: The label of the first round; a refinement's is REFINEMENT.format(k) (k = 1, 2, ...).
@@ -25,8 +25,9 @@ SEARCH, REFINEMENT = "search", "refinement {}"
 
 
 def _key(s: Search) -> float:
-    """The order in which a round's answer lowers a value: no safe scale lowest, not reached no say."""
-    if s.not_reached:
+    """The order in which a round's answer lowers a value: no safe scale lowest, not reached or not exercised (it
+    touched no body part in the segment: nothing tested) no say."""
+    if s.not_reached or s.status == NOT_EXERCISED:
         return math.inf
     return -math.inf if s.result.status is Status.NONE_SAFE else float(s.result.safe_scale)
 

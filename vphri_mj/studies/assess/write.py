@@ -30,8 +30,13 @@ from .assessment import (
     Search,
     positions,
 )
+from .records import folded
 from .report import write_report
 from .search import evaluations_needed, grid_evaluations
+
+#: Why assessment.json gives no recommended cycle time (format: the segments recommended.toml calls NOT SAFE).
+NO_CYCLE_TIME = ("no recommended cycle time: segments {} have no safe speed in the bracket (recommended.toml: NOT "
+                 "SAFE), so the recommendation is not one to run")
 
 CSV_COLUMNS = ("segment", "case", "status", "highest_safe_scale", "tcp_speed_mm_s", "scenario_scale",
                "scenario_tcp_speed_mm_s", "recommended_scale", "bounded_by", "runs", "decided_by",
@@ -45,7 +50,8 @@ def bound(search: Search) -> dict | None:
         return None
     d = b.outcome.detail or {}
     ep = d.get("episode")
-    return {"scale": b.scale, "verdict": b.outcome.verdict.value, "reason": b.outcome.reason, "run": d.get("run"),
+    return {"scale": b.scale, "verdict": b.outcome.verdict.value, "reason": folded(b.outcome.reason)[0],
+            "run": d.get("run"),
             "body_part": d.get("body_part"), "body_region": d.get("body_region"), "mount": d.get("mount"),
             "episode": None if ep is None else ep.index, "episode_start_s": None if ep is None else ep.start_s,
             "limit": None if ep is None else ep.governing_limit, "ratio": b.outcome.ratio}
@@ -54,12 +60,15 @@ def bound(search: Search) -> dict | None:
 def _round(r: Round) -> dict:
     s = r.search
     return {"round": r.label, "others_at": [float(x) for x in r.others_at], "status": s.status,
-            "highest_safe_scale": s.result.safe_scale, "tcp_speed_mm_s": r.tcp_speed_mm_s, "bounded_by": bound(s),
+            "exercised": s.exercised, "parts_touched": s.parts_touched,
+            "highest_safe_scale": s.safe_scale, "tcp_speed_mm_s": r.tcp_speed_mm_s, "bounded_by": bound(s),
             "runs": len(s.result.evaluations), "invalid_runs": len(s.result.invalid), "monotone": s.result.monotone,
             "summary": s.said, "parts_reached": s.parts_reached, "parts_searched": s.parts_searched,
-            "evaluations": [{"scale": e.scale, "verdict": e.outcome.verdict.value, "reason": e.outcome.reason,
-                             "ratio": e.outcome.ratio, "run": (e.outcome.detail or {}).get("run"),
-                             "run_valid": (e.outcome.detail or {}).get("valid"), "round": r.label}
+            "evaluations": [{"scale": e.scale, "verdict": e.outcome.verdict.value,
+                             "reason": folded(e.outcome.reason)[0], "ratio": e.outcome.ratio,
+                             "run": (e.outcome.detail or {}).get("run"),
+                             "run_valid": (e.outcome.detail or {}).get("valid"),
+                             "touched": (e.outcome.detail or {}).get("touched"), "round": r.label}
                             for e in s.result.evaluations]}
 
 
@@ -74,7 +83,8 @@ def case_entry(cs: CaseSegment) -> dict:
     verdicts = cs.verdicts
     keep = ("status", "highest_safe_scale", "tcp_speed_mm_s", "bounded_by", "monotone", "summary", "parts_reached",
             "parts_searched")
-    return {**{k: decided[k] for k in keep}, "decided_by": cs.decided_by,
+    return {**{k: decided[k] for k in keep}, "exercised": any(r.search.exercised for r in cs.rounds),
+            "decided_by": cs.decided_by,
             "runs": len(verdicts), "invalid_runs": sum(v == "invalid" for v in verdicts.values()),
             "evaluations": evaluations, "rounds": rounds}
 
@@ -113,12 +123,16 @@ def document(a: Assessment) -> dict:
                    "grid_of_same_resolution": grid_evaluations(a.lo, a.hi, a.tol),
                    "others_held": OTHERS_HELD, "recommended": RECOMMENDED_HOW},
         "runs": a.runs,
-        "segments": [{"segment": s.index, "scenario_scale": s.scenario_scale,
+        "not_exercised": list(a.not_exercised),
+        "warnings": [{"message": m, "runs": n} for m, n in a.warnings],
+        "segments": [{"segment": s.index, "status": s.status, "note": s.note, "exercised_in": list(s.exercised_in),
+                      "scenario_scale": s.scenario_scale,
                       "scenario_tcp_speed_mm_s": s.scenario_tcp_speed_mm_s, "recommended_scale": s.recommended_scale,
                       "recommended_tcp_speed_mm_s": s.recommended_tcp_speed_mm_s,
                       "cases": {cs.case: case_entry(cs) for cs in s.cases}} for s in a.segments],
         "cycle_time_s": {"scenario": scenario_ct, "recommended": recommended_ct,
-                         "change": recommended_ct - scenario_ct},
+                         "change": None if recommended_ct is None else recommended_ct - scenario_ct,
+                         **({"why_none": NO_CYCLE_TIME.format(list(a.not_safe))} if recommended_ct is None else {})},
         "recommended_run": {c: _final(f) for c, f in a.finals.items()},
         "wall_time_s": a.wall_time_s,
         "refinements": [{"round": r.round, "case": r.case, "segment": r.segment, "others_at": list(r.others_at),
@@ -126,6 +140,7 @@ def document(a: Assessment) -> dict:
                          "summary": r.search.said, "bounded_by": bound(r.search)} for r in a.refinements],
         "runs_in_process": a.runs_in_process,
         "run_counts": None if a.run_counts is None else list(a.run_counts),
+        "notes": list(a.notes),
     }
 
 
@@ -138,27 +153,27 @@ def csv_text(a: Assessment) -> str:
         for cs in seg.cases:
             d = cs.decided
             b = d.search.result.bound
-            w.writerow([seg.index, cs.case, d.search.status, csv_cell(d.search.result.safe_scale),
+            w.writerow([seg.index, cs.case, d.search.status, csv_cell(d.search.safe_scale),
                         csv_cell(d.tcp_speed_mm_s), csv_cell(seg.scenario_scale),
                         csv_cell(seg.scenario_tcp_speed_mm_s), csv_cell(seg.recommended_scale),
-                        "" if b is None else b.outcome.reason, len(cs.verdicts), cs.decided_by,
-                        csv_cell(cs.rounds[0].search.result.safe_scale)])
+                        "" if b is None else folded(b.outcome.reason)[0], len(cs.verdicts), cs.decided_by,
+                        csv_cell(cs.rounds[0].search.safe_scale)])
     return buf.getvalue()
 
 
 def recommended_toml(a: Assessment) -> str:
     """recommended.toml: the scenario at the recommended scales, said where a segment has none."""
-    none = [s.index for s in a.segments if s.recommended_scale is None and
-            any(cs.decided.search.status == "none-safe" for cs in s.cases)]
-    unrun = [s.index for s in a.segments if s.recommended_scale is None and s.index not in none]
+    none, untested = list(a.not_safe), list(a.not_exercised)
     head = ["# Written by `vphri assess`: the scenario with the recommended speed of every segment, the lowest",
             "# over the cases of their highest safe fractions of the joint limits (task.speed_scale = 1, so each",
             "# segment_speed_scales factor is that fraction)."]
     if none:
         head.append(f"# NOT SAFE: segments {none} have no safe speed in the bracket; they keep the scenario's speed.")
-    if unrun:
-        head.append(f"# Segments {unrun} are reached in no case (the task stops before them): the scenario's speed, "
-                    "unassessed.")
+    for i in untested:
+        seg = a.segments[i]
+        head.append(f"# Segment {i}: NOT ASSESSED, the scenario's own scale {seg.scenario_scale:g} kept: "
+                    + ("reached in no case (the task stops before it)." if "reached in no case" in seg.note else
+                       "not tested by any body part (no run of any case touched one in it)."))
     out = dataclasses.replace(a.recommended_config, name=f"{a.config.name}-recommended")
     return "\n".join(head) + "\n" + scenario_to_toml(out)
 
