@@ -1,0 +1,258 @@
+"""`vphri assess` never calls untested "safe": a segment in which no run touched a body part is "not-exercised"
+(no highest safe scale, no recommendation, the scenario's speed kept and said); an invalid run is charged to the
+segment it broke in, as a contact episode is; every warning a run gives is counted once; a reason too long for a
+table cell is folded, its full text kept for the appendix. Unit tests on synthetic records (studies/assess/
+records.py, assessment.py, rounds.py); the refusals of a body part in mm or out of reach on the shipped UR5e."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+from types import SimpleNamespace
+
+import pytest
+
+import vphri_mj
+from vphri_mj import resolve
+from vphri_mj.core.errors import ConfigError
+from vphri_mj.scenario.parts import BodyConfig, WallConfig
+from vphri_mj.studies.assess import assess as A
+from vphri_mj.studies.assess.assessment import NOT_EXERCISED, UNTOUCHED, CaseSegment, Round, Segment, final_verdict
+from vphri_mj.studies.assess.reach import TOOL_MARGIN_M, check_reach, unreachable
+from vphri_mj.studies.assess.records import (
+    FOLD_AT,
+    EpisodeRecord,
+    PartRecord,
+    RunRecord,
+    captured_warnings,
+    folded,
+    segment_of,
+    segment_outcome,
+)
+from vphri_mj.studies.assess.rounds import decide
+from vphri_mj.studies.assess.search import Status, Verdict, highest_safe
+
+WIN = [(0.0, 1.0, 1.25), (1.25, 2.0, 2.25), (2.25, 3.0, float("inf"))]  # three segments, 0.25 s dwells [s]
+OVERSPEED = "joint speed: wrist_1_joint reached 4.39 rad/s, 1.40x its rated 3.14 rad/s"
+
+
+def _ep(start, within=True, ratio=0.5, index=0):
+    return EpisodeRecord(index, start, start, within, ratio, "force transient", True, None, {"kind": "transient"})
+
+
+def _rec(eps=(), reasons=(), times=(), end=3.5, key="k"):
+    return RunRecord(key, not reasons, tuple(reasons), (PartRecord("hand", "hand", "clamped", None, tuple(eps)),),
+                     end, reason_times_interp_s=tuple(times))
+
+
+def _search(case, segment, run) -> A.Search:
+    return A.Search(case, segment, highest_safe(run, 0.05, 1.0, 0.05))
+
+
+def _of(rec_at, segment):
+    """run(scale) of segment `segment` from records: rec_at(scale) -> RunRecord, judged by segment_outcome."""
+    return lambda a: segment_outcome(rec_at(a), WIN, segment, {"run": f"r{a:g}", "valid": rec_at(a).valid})
+
+
+# -- not exercised ------------------------------------------------------------------------------------------------
+
+def test_a_run_says_whether_it_touched_the_segment():
+    rec = _rec([_ep(1.1), _ep(2.3, index=1)])
+    assert [segment_outcome(rec, WIN, i, {}).detail["touched"] for i in range(3)] == [True, False, True]
+    # touched even where the run gives no verdict (an invalid run's episodes still say the part is within reach)
+    bad = _rec([_ep(1.1)], reasons=[OVERSPEED], times=[0.5])
+    assert segment_outcome(bad, WIN, 0, {}).detail["touched"] is True
+
+
+def test_a_search_that_touched_nothing_is_not_exercised_never_safe():
+    """Every run safe with no contact: the old "whole bracket safe" (all-safe, scale 1) is now not-exercised, with no
+    highest safe scale, and it has no say in the recommendation; one run with a contact makes it exercised."""
+    untouched = _search("B", 1, _of(lambda a: _rec(), 1))
+    assert untouched.result.status is Status.ALL_SAFE  # what the bisection alone says
+    assert not untouched.exercised and untouched.status == NOT_EXERCISED and untouched.safe_scale is None
+    assert "not exercised: no body part was touched in the segment" in untouched.said
+    assert "safe" not in untouched.said.replace("highest safe scale", "")
+    assert A.recommend([untouched], 2) == [None, None]
+    hit = _search("B", 1, _of(lambda a: _rec([_ep(1.5, within=a <= 0.5, ratio=a / 0.5)]), 1))
+    assert hit.exercised and hit.status == "found" and 0.45 <= hit.safe_scale <= 0.5
+    assert A.recommend([untouched, hit], 2)[1] == hit.safe_scale
+
+
+def test_a_segment_exercised_in_one_case_is_exercised_and_says_which():
+    """Case A touches the hand in segment 1, case B never does: the segment is exercised (in A), its
+    recommendation A's; case B's row is not-exercised, no scale; a segment no case touched is NOT_EXERCISED, its
+    note says it was not tested, and the Assessment lists it."""
+    a = _search("A", 1, _of(lambda s: _rec([_ep(1.5, within=s <= 0.6, ratio=s / 0.6)]), 1))
+    b = _search("B", 1, _of(lambda s: _rec(), 1))
+
+    def segment(i, searches):
+        cases = tuple(CaseSegment(s.case, i, (Round("search", (0.5,) * 3, s, None),), "search") for s in searches)
+        rec = A.recommend(searches, 3)[i]
+        return Segment(i, 0.5, 300.0, rec, None if rec is None else 400.0, cases)
+
+    one = segment(1, [a, b])
+    assert one.exercised_in == ("A",) and one.status == "recommended" and one.recommended_scale == a.safe_scale
+    assert b.status == NOT_EXERCISED
+    zero = segment(0, [_search("A", 0, _of(lambda s: _rec(), 0)), _search("B", 0, _of(lambda s: _rec(), 0))])
+    assert zero.status == NOT_EXERCISED and zero.recommended_scale is None
+    assert "no body part was touched in it by any run of any case (not tested)" in zero.note
+    assessment = SimpleNamespace(segments=(zero, one))
+    assert A.Assessment.not_exercised.fget(assessment) == (0,)
+
+
+def test_a_refinement_that_touched_nothing_has_no_say():
+    """A refinement whose runs never touched the segment (all "safe" without contact) does not decide it."""
+    first = [_search("B", 1, _of(lambda s: _rec([_ep(1.5, within=s <= 0.6, ratio=s / 0.6)]), 1))]
+    empty = _search("B", 1, _of(lambda s: _rec(), 1))
+    assert decide(first, [(1, (), empty)])[0][0] == "search"
+
+
+def test_generated_parts_count_the_parts_touched_in_a_segment():
+    """The generated-parts path: a segment's screening runs at the scenario's speeds decide whether it was
+    touched (touched_count); with none touched the search is not-exercised, its note says so."""
+    parts = [SimpleNamespace(name="p1"), SimpleNamespace(name="p2")]
+    records = {"p1": _rec([_ep(0.5)]), "p2": _rec()}
+    assert [A.touched_count(records, parts, WIN, i) for i in range(3)] == [1, 0, 0]
+    reached, subjects = A.touched(records, parts, WIN, 1)
+    assert len(reached) == 2 and subjects == []
+    s = A.Search("B", 1, A.SearchResult(Status.ALL_SAFE, 0.05, 1.0, 0.05, 1.0, None, (), ()), True, 2, 0,
+                 "none of the 2 body parts that reach the segment is touched in it", parts_touched=0)
+    assert s.status == NOT_EXERCISED and s.safe_scale is None
+    assert A.Search("B", 0, s.result, True, 2, 1, "", parts_touched=1).status == "all-safe"
+
+
+def test_a_re_run_that_touched_nothing_is_no_verdict_of_safe():
+    r = dataclasses.replace(_rec(), within_limits=True, verdict="within the limits")
+    assert final_verdict({"B": r}, WIN, generated=False).verdict == UNTOUCHED
+    assert final_verdict({"p1": r, "p2": r}, WIN, generated=True).verdict == UNTOUCHED
+
+
+# -- an invalid run charged where it broke --------------------------------------------------------------------------
+
+def test_an_invalid_run_bounds_the_segment_it_broke_in_not_the_later_ones():
+    """The overspeed breaks at 1.6 s of the task's time, in segment 1: segment 1 gets no verdict (INVALID, the
+    reason charged there); segment 2, after it, and segment 0, before it, are judged on their own episodes, the
+    break said; a reason without a time, or one that holds for the whole run, is charged to every segment."""
+    rec = _rec([_ep(0.5, ratio=0.4), _ep(2.5, ratio=0.7, index=1)], reasons=[OVERSPEED], times=[1.6])
+    assert rec.broke_in(WIN) == [1]
+    one = segment_outcome(rec, WIN, 1, {})
+    assert one.verdict is Verdict.INVALID and one.reason == "invalid run: " + OVERSPEED
+    two = segment_outcome(rec, WIN, 2, {})
+    assert two.verdict is Verdict.SAFE and two.ratio == 0.7
+    assert "the run is invalid from a break in segment 1 (charged there)" in two.reason
+    assert segment_outcome(rec, WIN, 0, {}).verdict is Verdict.SAFE
+    for times in ((None,), ()):  # a time unknown (or a record of before the times): every segment
+        unknown = dataclasses.replace(rec, reason_times_interp_s=times)
+        assert all(segment_outcome(unknown, WIN, i, {}).verdict is Verdict.INVALID for i in range(3))
+    whole = _rec([_ep(2.5)], reasons=["joint speed: the robot's rated joint speeds are unknown (...)"], times=[0.0])
+    assert whole.broke_in(WIN) == [0, 1, 2]
+
+
+def test_a_break_in_a_dwell_is_the_segment_before_it():
+    assert [segment_of(WIN, t) for t in (0.0, 1.1, 1.25, 2.2, 2.25, 9.0, -1.0)] == [0, 0, 1, 1, 2, 2, 0]
+
+
+def test_the_search_of_a_later_segment_is_not_bounded_by_an_earlier_overspeed():
+    """The example of a 7-DoF arm, in records: segment 0 at the scenario's speed overspeeds a joint in every run,
+    segment 1 touches the hand with a force proportional to its scale (limit at 0.6). Charged where it broke,
+    segment 1's search finds 0.6 to the tolerance (before: every run invalid, "no safe speed"); segment 0's own
+    search is bounded by its runs that break in it."""
+    def run(a):
+        return _rec([_ep(1.5, within=a <= 0.6, ratio=a / 0.6)], reasons=[OVERSPEED], times=[0.7])
+
+    later = _search("B", 1, _of(run, 1))
+    assert later.status == "found" and 0.55 <= later.safe_scale <= 0.6 and not later.result.invalid
+    earlier = _search("B", 0, _of(run, 0))
+    assert earlier.result.status is Status.NONE_SAFE and earlier.result.bound.outcome.verdict is Verdict.INVALID
+
+
+def test_times_and_warnings_cross_to_a_worker_and_back():
+    rec = dataclasses.replace(_rec([_ep(0.5)], reasons=[OVERSPEED], times=[1.6]), warnings=("stability 0.64",))
+    back = RunRecord.from_dict(json.loads(json.dumps(rec.as_dict())))
+    assert back == rec and back.reason_times_interp_s == (1.6,) and back.warnings == ("stability 0.64",)
+
+
+# -- warnings, long reasons -----------------------------------------------------------------------------------------
+
+def test_a_run_s_warnings_are_captured_once_each_and_not_printed(capsys):
+    log = logging.getLogger("vphri_mj.run.stability")
+    with captured_warnings() as warned:
+        for _ in range(3):
+            log.warning("stability number %.2f > 0.5", 0.64)
+        log.warning("another")
+        log.info("not a warning")
+    assert warned == ["stability number 0.64 > 0.5", "another"]
+    assert "stability number" not in capsys.readouterr().err
+
+
+def test_every_warning_is_counted_once_per_run():
+    """Assessment.warnings: each message once, with the number of distinct runs that gave it, most first."""
+    futs = {1: {"warnings": ["a", "b"]}, 2: {"warnings": ["a"]}, 3: {"warnings": []}}
+    runner = SimpleNamespace(futures={k: SimpleNamespace(result=lambda v=v: v) for k, v in futs.items()},
+                             executor=SimpleNamespace(finished=lambda f: True))
+    final = SimpleNamespace(runs={"B": dataclasses.replace(_rec(key="B:final"), warnings=("b", "c"))})
+    assert A.warnings_of(runner, {"B": final}) == (("a", 2), ("b", 2), ("c", 1))
+
+
+def test_a_diverged_run_s_message_is_folded_for_a_table_cell():
+    long = "invalid run: diverged: SimulationError: " + "qacc is not finite at step 4512; " * 30
+    short, full = folded(long)
+    assert full == long and len(short) <= FOLD_AT + 40
+    assert short == "invalid run: diverged: SimulationError (the full text: the appendix)"
+    assert folded("invalid run: " + OVERSPEED) == ("invalid run: " + OVERSPEED, None)
+
+
+# -- refusals -------------------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("cls", [WallConfig, BodyConfig])
+def test_a_position_typed_in_mm_is_refused_naming_key_value_and_unit(cls):
+    extra = {"name": "hand"} if cls is BodyConfig else {}
+    key = "body.hand" if cls is BodyConfig else "wall"
+    with pytest.raises(ConfigError) as e:
+        cls(pos=(634, 0, 300), **extra)
+    msg = str(e.value)
+    assert msg.startswith(f"{key}.pos: [634.0, 0.0, 300.0] has 634 m, more than 10 m: the key is in metres (m)")
+    assert "[0.634, 0.0, 0.3] m" in msg
+    with pytest.raises(ConfigError, match=rf"{key}.size: .* the key is in metres"):
+        cls(size=(45, 15, 95), **extra)
+    cls(pos=(9.9, -0.35, 0.25), **extra)  # metres, however far: the unit is plausible
+
+
+@pytest.fixture(scope="module")
+def ur5e():
+    return resolve(vphri_mj.preset("ur5e-pick-place-B")).config
+
+
+def test_a_body_part_no_motion_can_reach_is_refused_by_assess(ur5e):
+    """The shipped hand is within reach; moved to 2.5 m from the UR5e's base (datasheet reach 0.85 m) it is
+    refused before anything runs, naming the key, the value and the unit; the bound (the chain straightened out)
+    lies above the datasheet reach and below twice it."""
+    assert unreachable(ur5e) == []
+    far = dataclasses.replace(ur5e, wall=dataclasses.replace(ur5e.wall, pos=(2.5, 0.0, 0.3)))
+    ((key, dist, bound),) = unreachable(far)
+    assert key == "wall" and dist == pytest.approx(2.5 - 0.045, abs=0.05)
+    assert 0.85 < bound - TOOL_MARGIN_M < 1.7
+    with pytest.raises(ConfigError, match=r"assess: wall.pos = \[2.5, 0.0, 0.3\] m .* no motion of the arm can "
+                                          r"touch it .* Positions are in metres"):
+        check_reach(far)
+    with pytest.raises(ConfigError, match="no motion of the arm can touch it"):
+        A.check(far, ("B",), A.LO, A.HI, A.TOL)
+    # just inside the bound: not refused (the bound is a bound, the search then says what it touched)
+    near = dataclasses.replace(ur5e, wall=dataclasses.replace(ur5e.wall, pos=(bound - 0.05, 0.0, 0.3)))
+    assert unreachable(near) == []
+
+
+def test_the_unreachable_example_exits_2_from_the_command_line(tmp_path, capsys):
+    """A copy of the preset with `pos = [634, 0, 300]` (mm): `vphri assess` exits 2 naming the file and key."""
+    from vphri_mj import cli
+    from vphri_mj.scenario.toml import PRESET_DIR
+
+    text = (PRESET_DIR / "ur5e-pick-place-B.toml").read_text()
+    assert "pos = [0.6338, -0.1522, 0.1711]" in text
+    path = tmp_path / "mm.toml"
+    path.write_text(text.replace("pos = [0.6338, -0.1522, 0.1711]", "pos = [634, 0, 300]"))
+    assert cli.main(["assess", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}: wall.pos: [634.0, 0.0, 300.0] has 634 m" in err and "metres (m)" in err
+    assert not (tmp_path / "out").exists()
