@@ -87,16 +87,17 @@ def test_the_speed_tables_give_the_decided_values(opened):
     assert len(per_case) == len(rows)
     for got, (seg, case, c) in zip(per_case, rows, strict=True):
         b = c["bounded_by"]
-        bound = b["reason"] if b else c["summary"] if c["status"] == "not-reached" else "whole bracket safe"
+        bound = (c["summary"] if c["status"] == "not-exercised" else b["reason"] if b else
+                 c["summary"] if c["status"] == "not-reached" else "whole bracket safe")
         first = c["rounds"][0]["highest_safe_scale"] if c["decided_by"] != "search" else None
         assert got == [str(seg["segment"]), case, c["status"], _f(c["highest_safe_scale"], 4),
                        _f(c["tcp_speed_mm_s"], 0), bound, c["decided_by"], _f(first, 4)]
         if c["status"] == "not-reached":
             assert bound.startswith(NOT_REACHED) and (b is None or "in the search's run" in bound)
     for got, seg in zip(per_segment, doc["segments"], strict=True):
-        reached = {k: v for k, v in seg["cases"].items() if v["status"] != "not-reached"}
-        if not reached:
-            assert got[6].startswith("not reached in any case")
+        reached = {k: v for k, v in seg["cases"].items() if v["status"] not in ("not-reached", "not-exercised")}
+        if not reached:  # untested: no recommendation, the segment's status and why
+            assert got[3] == "–" and got[6] == f"{seg['status']}: {seg['note']}"
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1]["highest_safe_scale"] or 0.0)
         rec = seg["recommended_scale"]

@@ -134,7 +134,8 @@ def test_an_invalid_run_bounds_the_segment_it_broke_in_not_the_later_ones():
     """The overspeed breaks at 1.6 s of the task's time, in segment 1: segment 1 gets no verdict (INVALID, the
     reason charged there); segment 2, after it, and segment 0, before it, are judged on their own episodes, the
     break said; a reason without a time, or one that holds for the whole run, is charged to every segment."""
-    rec = _rec([_ep(0.5, ratio=0.4), _ep(2.5, ratio=0.7, index=1)], reasons=[OVERSPEED], times=[1.6])
+    # an invalid run's summary withholds its episodes' verdicts (within None: analysis.summarize.withhold)
+    rec = _rec([_ep(0.5, None, ratio=0.4), _ep(2.5, None, ratio=0.7, index=1)], reasons=[OVERSPEED], times=[1.6])
     assert rec.broke_in(WIN) == [1]
     one = segment_outcome(rec, WIN, 1, {})
     assert one.verdict is Verdict.INVALID and one.reason == "invalid run: " + OVERSPEED
@@ -142,6 +143,8 @@ def test_an_invalid_run_bounds_the_segment_it_broke_in_not_the_later_ones():
     assert two.verdict is Verdict.SAFE and two.ratio == 0.7
     assert "the run is invalid from a break in segment 1 (charged there)" in two.reason
     assert segment_outcome(rec, WIN, 0, {}).verdict is Verdict.SAFE
+    over = _rec([_ep(2.5, None, ratio=1.2)], reasons=[OVERSPEED], times=[1.6])  # over its limit, judged by its ratio
+    assert segment_outcome(over, WIN, 2, {}).verdict is Verdict.UNSAFE
     for times in ((None,), ()):  # a time unknown (or a record of before the times): every segment
         unknown = dataclasses.replace(rec, reason_times_interp_s=times)
         assert all(segment_outcome(unknown, WIN, i, {}).verdict is Verdict.INVALID for i in range(3))
@@ -159,7 +162,7 @@ def test_the_search_of_a_later_segment_is_not_bounded_by_an_earlier_overspeed():
     segment 1's search finds 0.6 to the tolerance (before: every run invalid, "no safe speed"); segment 0's own
     search is bounded by its runs that break in it."""
     def run(a):
-        return _rec([_ep(1.5, within=a <= 0.6, ratio=a / 0.6)], reasons=[OVERSPEED], times=[0.7])
+        return _rec([_ep(1.5, within=None, ratio=a / 0.6)], reasons=[OVERSPEED], times=[0.7])
 
     later = _search("B", 1, _of(run, 1))
     assert later.status == "found" and 0.55 <= later.safe_scale <= 0.6 and not later.result.invalid

@@ -255,6 +255,14 @@ def windows(cfg) -> list[Window]:
     return out
 
 
+def judged(ep: EpisodeRecord) -> bool | None:
+    """An episode's verdict: its own, or, where an invalid run's summary withheld it (analysis.summarize.withhold),
+    what human/episodes.py gives from its ratios: within if contact is permitted and its worst ratio is at most 1."""
+    if ep.within is not None or ep.ratio is None:
+        return ep.within
+    return ep.contact_permitted is not False and ep.ratio <= 1.0
+
+
 def segment_outcome(record: RunRecord, win: list[Window], i: int, detail: dict) -> Outcome:
     """The search's Outcome of segment i from one run's record (module docstring); `detail` is carried, with
     ``touched`` (whether an episode of the run began in the segment) added."""
@@ -277,6 +285,8 @@ def segment_outcome(record: RunRecord, win: list[Window], i: int, detail: dict) 
     stopped = (f"; the task stopped in the segment at {end:.3f} s of {win[i][1]:.3f} s"
                if end < win[i][1] - TIME_EPS else "") + elsewhere
     found = record.in_segment(win, i)
+    if not record.valid:  # charged elsewhere: the summary withholds every episode's verdict; its ratios judge here
+        found = [(p, dataclasses.replace(ep, within=judged(ep))) for p, ep in found]
     if any(ep.within is None for _, ep in found):
         return Outcome(Verdict.INVALID, "an episode without a verdict", detail=detail)
     if not found:

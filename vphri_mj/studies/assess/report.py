@@ -152,8 +152,8 @@ def case_rows(a: Assessment) -> tuple[tuple, ...]:
         for cs in seg.cases:
             d, first = cs.decided, cs.rounds[0]
             b = _reason(d.search)
-            why = (folded(d.search.said)[0] if d.search.status in ("not-reached", NOT_EXERCISED) else b if b else
-                   "whole bracket safe")
+            why = (folded(d.search.said)[0] if d.search.status == NOT_EXERCISED else b if b else
+                   folded(d.search.said)[0] if d.search.status == "not-reached" else "whole bracket safe")
             rows.append((seg.index, cs.case, d.search.status, d.search.safe_scale, d.tcp_speed_mm_s, why,
                          cs.decided_by,
                          first.search.safe_scale if cs.decided_by != first.label else None))
