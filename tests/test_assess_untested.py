@@ -204,6 +204,13 @@ def test_a_diverged_run_s_message_is_folded_for_a_table_cell():
     assert full == long and len(short) <= FOLD_AT + 40
     assert short == "invalid run: diverged: SimulationError (the full text: the appendix)"
     assert folded("invalid run: " + OVERSPEED) == ("invalid run: " + OVERSPEED, None)
+    said = "highest safe scale 0.5 (tolerance 0.05): 0.55 is invalid (" + long + "); 7 evaluations"
+    assert folded(said)[0] == ("highest safe scale 0.5 (tolerance 0.05): 0.55 is invalid (invalid run: diverged: "
+                               "SimulationError) (the full text: the appendix)")
+    clause = "wall (face, transient), episode 0: no contact permitted (" + "a free head may not be touched " * 9 + ")"
+    short, _ = folded(clause + "; 2 evaluations")
+    assert short.startswith("wall (face, transient), episode 0: no contact permitted (a free head may")
+    assert short.endswith(" ...) (the full text: the appendix)") and len(short) <= FOLD_AT + 40
 
 
 # -- refusals -------------------------------------------------------------------------------------------------------
@@ -259,3 +266,99 @@ def test_the_unreachable_example_exits_2_from_the_command_line(tmp_path, capsys)
     err = capsys.readouterr().err
     assert f"{path}: wall.pos: [634.0, 0.0, 300.0] has 634 m" in err and "metres (m)" in err
     assert not (tmp_path / "out").exists()
+
+
+# -- end to end (slow) ----------------------------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_a_later_segment_is_judged_after_an_earlier_overspeed_on_the_ur5e(ur5e):
+    """The issue's 7-DoF example built on a shipped robot: ur5e-pick-place-B with segment 4 (down onto the hand)
+    at the full rated speed, where case B's wrist 1 passes its rated speed (4.39 rad/s, 1.40x) in segment 4.
+    Segment 5's search (the others at that speed) is then judged on segment 5's own contacts, both its runs
+    invalid from the break in segment 4 (before: every run invalid, "no safe speed" in segment 5)."""
+    task = dataclasses.replace(ur5e.task, segment_speed_scales=(1.0, 1.0, 1.0, 1.0, 2.0, 1.0, 1.0), durations=None,
+                               joints=None)
+    cfg = resolve(dataclasses.replace(ur5e, task=task, duration=None)).config
+    runner = A.Runner(1, None, None)
+    try:
+        s = A.search_segment(runner, cfg, "B", 5, A.LO, A.HI, A.TOL)
+    finally:
+        runner.close()
+    assert s.status == "all-safe" and s.safe_scale == 1.0 and s.exercised
+    assert [e.outcome.detail["valid"] for e in s.result.evaluations] == [False, False]
+    assert all("the run is invalid from a break in segment 4 (charged there)" in e.outcome.reason
+               for e in s.result.evaluations)
+
+
+@pytest.fixture(scope="module")
+def ur5e_assessed(tmp_path_factory):
+    from vphri_mj.studies.assess.write import write_assessment
+
+    out = tmp_path_factory.mktemp("assess-ur5e") / "out"
+    return out, *write_assessment(resolve(vphri_mj.preset("ur5e-pick-place-B")).config, out,
+                                  cases=("A", "B", "B-physical"), workers=2)[1:]
+
+
+@pytest.mark.slow
+def test_ur5e_pick_place_segments_no_part_comes_near_are_not_exercised(ur5e_assessed):
+    """ur5e-pick-place-B, the whole assessment (47 runs): the hand lies on the place spot, so segments 0-3 (home
+    to above the place spot) and 6 (back home) touch it in no run of any case. They are not-exercised in
+    assessment.json, segment_speeds.csv, recommended.toml and the report, with no highest safe scale and the
+    scenario's 0.5 kept (before: "whole bracket safe", scale 1, segment 3 at 1161 mm/s, segment 6 at 1298 mm/s);
+    segment 5 is exercised in B-physical only, and says so per case. The stability warning every run gives
+    appears once, with its count."""
+    out, doc, a = ur5e_assessed
+    assert a.not_exercised == (0, 1, 2, 3, 6) and doc["not_exercised"] == [0, 1, 2, 3, 6]
+    for i in (3, 6):
+        seg = doc["segments"][i]
+        assert seg["status"] == "not-exercised" and seg["recommended_scale"] is None and seg["exercised_in"] == []
+        assert all(c["highest_safe_scale"] is None and c["status"] in ("not-exercised", "not-reached")
+                   for c in seg["cases"].values())
+        assert not any(e["verdict"] == "safe" and e["touched"] for c in seg["cases"].values()
+                       for e in c["evaluations"])
+    five = doc["segments"][5]
+    assert five["exercised_in"] == ["B-physical"] and five["cases"]["B"]["status"] == "not-exercised"
+    assert five["cases"]["B-physical"]["exercised"] is True and five["recommended_scale"] is not None
+    rows = [r.split(",") for r in (out / "segment_speeds.csv").read_text().splitlines()[1:]]
+    assert {r[2] for r in rows if r[0] in ("3", "6")} <= {"not-exercised", "not-reached"}
+    assert all(r[3] == "" and r[7] == "" for r in rows if r[0] in ("3", "6"))
+    again = resolve(vphri_mj.load_scenario(out / "recommended.toml")).config
+    assert again.task.segment_speed_scales[3] == again.task.segment_speed_scales[6] == 0.5
+    toml = (out / "recommended.toml").read_text()
+    assert "# Segment 3: NOT ASSESSED, the scenario's own scale 0.5 kept: not tested by any body part" in toml
+    md = (out / "report.md").read_text()
+    untested = [line for line in md.split("## Recommended speed per segment")[1].split("## Risk map")[0].splitlines()
+                if line.startswith(("| 3 |", "| 6 |"))]
+    assert len(untested) == 2 + 2 * 3  # Table 2's row and Table 3's three (one per case) of each
+    assert all("not-exercised" in line or "not-reached" in line for line in untested)
+    assert not any("whole bracket safe" in line or "no contact in the segment" in line for line in untested)
+    assert "Not exercised (not assessed, the scenario's speed kept): segments 0, 1, 2, 3, 6" in md
+    ((message, count),) = [w for w in a.warnings if "stability number" in w[0]]
+    # every distinct run of the two cases with a rotor PD (B, B-physical) warns once, their re-runs included
+    keys = {e["run"] for seg in doc["segments"] for c, entry in seg["cases"].items() if c != "A"
+            for e in entry["evaluations"]}
+    assert count == len(keys) + 2 and doc["warnings"] == [{"message": message, "runs": count}]
+    assert md.count(message.split(":")[0].replace("_", "\\_")) == 1 and f"| {count} |" in md
+
+
+@pytest.mark.slow
+def test_a_segment_unsafe_at_every_speed_gives_no_cycle_time_and_no_none_to_none(tmp_path):
+    """A free face on the place spot (no transient contact with a free head is permitted): segment 1 has no safe
+    speed (NOT SAFE in recommended.toml), so no recommended cycle time is given beside it, and the refinement of
+    the failing re-run says "still no safe speed", never "kept from None to None"; segment 0 (no contact) is
+    not-exercised, not safe."""
+    from test_assess import short_place_task
+
+    from vphri_mj.studies.assess.write import write_assessment
+
+    cfg = short_place_task()
+    cfg = dataclasses.replace(cfg, wall=dataclasses.replace(cfg.wall, body_region="face", mount="transient"))
+    out, doc, a = write_assessment(resolve(cfg).config, tmp_path / "out", cases=("B",), tol=0.3)
+    assert [s["status"] for s in doc["segments"]] == ["not-exercised", "none-safe"] and a.not_safe == (1,)
+    assert doc["cycle_time_s"]["recommended"] is None and doc["cycle_time_s"]["change"] is None
+    assert "segments [1] have no safe speed" in doc["cycle_time_s"]["why_none"]
+    assert "# NOT SAFE: segments [1] have no safe speed in the bracket" in (out / "recommended.toml").read_text()
+    md = (out / "report.md").read_text()
+    assert "from None to None" not in md and "none: segments \\[1\\] have no safe speed" in md
+    if a.refinements:
+        assert "still no safe speed in the bracket" in md

@@ -166,15 +166,21 @@ def segment_of(win: list[Window], t_interp: float) -> int:
 
 def folded(reason: str) -> tuple[str, str | None]:
     """(a reason short enough for a table cell, the full text if it was folded, else None): a reason over FOLD_AT
-    characters keeps its rule (the text up to its second colon: "invalid run: diverged") and, for a failed run,
-    the exception's type, and says that the full text is in the appendix."""
+    characters keeps, for a failed run, the text up to the exception's type ("invalid run: diverged:
+    SimulationError"), else its first clause (up to "; ") cut at a word within FOLD_AT; its brackets closed, and
+    it says that the full text is in the appendix."""
     if len(reason) <= FOLD_AT:
         return reason, None
-    head = reason.split("; ")[0]
-    parts = head.split(": ")
-    short = ": ".join(parts[:3]) if len(parts) > 2 and parts[1] in ("diverged", "not run") else ": ".join(parts[:2])
+    parts = reason.split(": ")
+    failed = [k for k, part in enumerate(parts[:-1]) if part.endswith(("diverged", "not run"))]
+    if failed:
+        k = failed[0]
+        short = ": ".join(parts[:k + 1] + [parts[k + 1].split(" ")[0]])
+    else:
+        short = reason.split("; ")[0]
     if len(short) > FOLD_AT:
-        short = short[:FOLD_AT - 3].rstrip() + "..."
+        short = short[:FOLD_AT].rsplit(" ", 1)[0] + " ..."
+    short += ")" * max(0, short.count("(") - short.count(")"))
     return short + " (the full text: the appendix)", reason
 
 
