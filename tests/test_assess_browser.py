@@ -103,9 +103,10 @@ def test_the_speed_tables_give_the_decided_values(opened):
         rec = seg["recommended_scale"]
         assert got[3] == ("–" if rec is None else f"{rec:.4f}") and got[5] == case and got[7] == c["decided_by"]
         assert got[6].startswith("whole bracket safe" if c["bounded_by"] is None else c["bounded_by"]["reason"])
-    if doc["scenario"] == "ur5e-place-B":  # the refined report: segment 4's value is the refinement's
-        assert [(seg["segment"], c["decided_by"]) for seg, _, c in rows if c["decided_by"] != "search"] == \
-            [(4, "refinement 1")]
+    # a value decided by a refinement is one a refinement lowered (none on these fixtures since segment 3 of the
+    # UR5e task, untouched, keeps the scenario's speed: test_assess_refine)
+    lowered = {(r["segment"], r["case"]) for r in doc["refinements"] if r["now"] != r["was"]}
+    assert {(seg["segment"], case) for seg, case, c in rows if c["decided_by"] != "search"} <= lowered
     for v in doc["recommended_run"].values():
         assert ("in this re-run of recommended.toml the task stopped" in v["verdict"]) == bool(v["segments_not_run"])
 

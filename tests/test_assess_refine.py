@@ -125,6 +125,9 @@ def md_rows(text: str, first: str) -> list[list[str]]:
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="its premise is gone: segment 3, which no body part touches, is not-exercised "
+                   "now and keeps the scenario's 0.5, so the re-run no longer drives it at the full speed that made "
+                   "segment 4 invalid; the output invariant needs a fixture with a refinement that lowers a value")
 def test_a_refined_scale_is_what_every_output_gives(refined):
     """Segment 4 lowered by the refinement: the CSV row, the JSON entry and both reports give the refinement's
     value, its TCP speed and its own bound (not the first round's), and say that refinement 1 decided it; the

@@ -29,6 +29,8 @@ from vphri_mj.studies.assess.records import (
     folded,
     segment_of,
     segment_outcome,
+    touched,
+    touched_count,
 )
 from vphri_mj.studies.assess.rounds import decide
 from vphri_mj.studies.assess.search import Status, Verdict, highest_safe
@@ -113,8 +115,8 @@ def test_generated_parts_count_the_parts_touched_in_a_segment():
     touched (touched_count); with none touched the search is not-exercised, its note says so."""
     parts = [SimpleNamespace(name="p1"), SimpleNamespace(name="p2")]
     records = {"p1": _rec([_ep(0.5)]), "p2": _rec()}
-    assert [A.touched_count(records, parts, WIN, i) for i in range(3)] == [1, 0, 0]
-    reached, subjects = A.touched(records, parts, WIN, 1)
+    assert [touched_count(records, parts, WIN, i) for i in range(3)] == [1, 0, 0]
+    reached, subjects = touched(records, parts, WIN, 1)
     assert len(reached) == 2 and subjects == []
     s = A.Search("B", 1, A.SearchResult(Status.ALL_SAFE, 0.05, 1.0, 0.05, 1.0, None, (), ()), True, 2, 0,
                  "none of the 2 body parts that reach the segment is touched in it", parts_touched=0)

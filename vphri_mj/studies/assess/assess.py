@@ -61,7 +61,18 @@ from .assessment import (
 )
 from .parts import Part, generated_parts
 from .reach import check_reach
-from .records import NOT_REACHED, RunRecord, captured_warnings, evaluate, record_of, segment_outcome, windows
+from .records import (
+    NOT_REACHED,
+    RunRecord,
+    captured_warnings,
+    count_warnings,
+    evaluate,
+    record_of,
+    segment_outcome,
+    touched,
+    touched_count,
+    windows,
+)
 from .rounds import case_segment, decide
 from .scales import at_scales, base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
@@ -171,34 +182,6 @@ def runs_at(runner: Runner, cfg, cases, parts: tuple[Part, ...], scales: tuple[f
     return {c: {p.name: run_record(runner, cfg, c, scales, p) for p in parts} for c in cases}
 
 
-def touched(records: dict[str, RunRecord], parts, win, i: int) -> tuple[list[Part], list[Part]]:
-    """The generated `parts` whose runs (`records`, by part name) reached segment i, and of those the ones
-    segment i's search runs, in this order: first the runs that failed or are invalid (no verdict: they bound
-    it, and a failed run's time is unknown, so it counts in every segment), then those with contact episodes
-    that begin in segment i, the worst (largest ratio to its limit) first (an invalid run charged to another segment,
-records.RunRecord.charged, is taken by its episodes). A part that reached segment i
-    without contact in it at the scales of `records` is taken as untouched in it at every speed of the segment
-    (the desired path is the same at every speed; only the tracking error differs)."""
-    reached, keyed = [], []
-    for k, p in enumerate(parts):
-        rec = records[p.name]
-        if not rec.reached(win, i):
-            continue
-        reached.append(p)
-        eps = [ep for _, ep in rec.in_segment(win, i)]
-        if rec.t_interp_end_s is None or rec.charged(win, i):
-            keyed.append(((0, 0.0, k), p))
-        elif eps:
-            keyed.append(((1, -max(ep.ratio or 0.0 for ep in eps), k), p))
-    return reached, [p for _, p in sorted(keyed, key=lambda kp: kp[0])]
-
-
-def touched_count(records: dict[str, RunRecord], parts, win, i: int) -> int:
-    """How many of the generated `parts`' runs (`records`) touched a body part in segment i (an episode began in
-    it, valid run or not): none, and the segment was not tested in that case (Search.exercised)."""
-    return sum(bool(records[p.name].in_segment(win, i)) for p in parts)
-
-
 def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float, tol: float,
                    base: tuple[float, ...] | None = None, records: dict[str, RunRecord] | None = None,
                    parts=None) -> Search:
@@ -291,16 +274,10 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
 
 
 def warnings_of(runner: Runner, finals: dict[str, FinalRun]) -> tuple[tuple[str, int], ...]:
-    """Every warning a run of the assessment logged, once, with the number of distinct runs that gave it (the
-    runner's runs and the final runs made in this process), most frequent first, then in the order first seen."""
-    counts: dict[str, int] = {}
+    """records.count_warnings of every distinct run: the runner's and the final runs made in this process."""
     recs = [fut.result() for fut in list(runner.futures.values()) if runner.executor.finished(fut)]
-    recs += [r.as_dict() for f in finals.values() for k, r in f.runs.items() if r.key.endswith(":final")]
-    for rec in recs:
-        for w in rec.get("warnings") or ():
-            counts[w] = counts.get(w, 0) + 1
-    order = list(counts)
-    return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]))))
+    return count_warnings(recs + [r.as_dict() for f in finals.values() for r in f.runs.values()
+                                  if r.key.endswith(":final")])
 
 
 def _lowered(recommended, base) -> tuple[float, ...]:
@@ -345,10 +322,11 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
             failing = {}
             for c, f in finals.items():
                 bad = [k for k, r in f.runs.items() if not r.safe]
-                if bad:  # the segments it made contact in, and those an invalid run broke in (records.charged)
-                    win = windows(at_scales(cfg, c, rec))
+                if bad:  # the segments it made contact in, and those an invalid run broke in (records.charged; a
+                    win = windows(at_scales(cfg, c, rec))  # failed run's time is unknown: none of its own)
                     failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)
-                                          + f.runs[k].broke_in(win)}),
+                                          + (f.runs[k].broke_in(win) if f.runs[k].t_interp_end_s is not None
+                                             else [])}),
                                   None if generated is None else [p for p in generated if p.name in bad])
             if not any(segs for segs, _ in failing.values()):
                 break

@@ -37,6 +37,7 @@ import numpy as np
 from ...core.errors import SimulationError
 from ...robots.motion import segments
 from ...run.simulate import simulate
+from .parts import Part
 from .search import Outcome, Verdict
 
 #: An episode's interpolation time is compared with a segment's window to this [s]: 1e-9 s, far below
@@ -184,6 +185,17 @@ def folded(reason: str) -> tuple[str, str | None]:
     return short + " (the full text: the appendix)", reason
 
 
+def count_warnings(records) -> tuple[tuple[str, int], ...]:
+    """Every warning of the runs `records` (RunRecord.as_dict data, each distinct run once), once, with the number of
+    runs that gave it, most frequent first, then in the order first seen."""
+    counts: dict[str, int] = {}
+    for rec in records:
+        for w in rec.get("warnings") or ():
+            counts[w] = counts.get(w, 0) + 1
+    order = list(counts)
+    return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]))))
+
+
 class _Collect(logging.Handler):
     def __init__(self) -> None:
         super().__init__(logging.WARNING)
@@ -305,3 +317,31 @@ def segment_outcome(record: RunRecord, win: list[Window], i: int, detail: dict) 
               + (f"no contact permitted ({ep.reason})" if ep.contact_permitted is False else
                  f"{ep.governing_limit} at {ep.ratio:.3g} x its limit") + stopped)
     return Outcome(verdict, reason, ratio=float(ep.ratio), detail=worst)
+
+
+def touched(records: dict[str, RunRecord], parts, win, i: int) -> tuple[list[Part], list[Part]]:
+    """The generated `parts` whose runs (`records`, by part name) reached segment i, and of those the ones
+    segment i's search runs, in this order: first the runs that failed or are invalid (no verdict: they bound
+    it, and a failed run's time is unknown, so it counts in every segment), then those with contact episodes
+    that begin in segment i, the worst (largest ratio to its limit) first (an invalid run charged to another segment,
+records.RunRecord.charged, is taken by its episodes). A part that reached segment i
+    without contact in it at the scales of `records` is taken as untouched in it at every speed of the segment
+    (the desired path is the same at every speed; only the tracking error differs)."""
+    reached, keyed = [], []
+    for k, p in enumerate(parts):
+        rec = records[p.name]
+        if not rec.reached(win, i):
+            continue
+        reached.append(p)
+        eps = [ep for _, ep in rec.in_segment(win, i)]
+        if rec.t_interp_end_s is None or rec.charged(win, i):
+            keyed.append(((0, 0.0, k), p))
+        elif eps:
+            keyed.append(((1, -max(ep.ratio or 0.0 for ep in eps), k), p))
+    return reached, [p for _, p in sorted(keyed, key=lambda kp: kp[0])]
+
+
+def touched_count(records: dict[str, RunRecord], parts, win, i: int) -> int:
+    """How many of the generated `parts`' runs (`records`) touched a body part in segment i (an episode began in
+    it, valid run or not): none, and the segment was not tested in that case (Search.exercised)."""
+    return sum(bool(records[p.name].in_segment(win, i)) for p in parts)
