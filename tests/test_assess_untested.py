@@ -217,18 +217,42 @@ def test_a_diverged_run_s_message_is_folded_for_a_table_cell():
 
 # -- refusals -------------------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("cls", [WallConfig, BodyConfig])
-def test_a_position_typed_in_mm_is_refused_naming_key_value_and_unit(cls):
-    extra = {"name": "hand"} if cls is BodyConfig else {}
-    key = "body.hand" if cls is BodyConfig else "wall"
+PRESET_POS = "pos = [0.6338, -0.1522, 0.1711]"  # ur5e-pick-place-B's hand
+
+
+def _preset_text() -> str:
+    from vphri_mj.scenario.toml import PRESET_DIR
+
+    text = (PRESET_DIR / "ur5e-pick-place-B.toml").read_text()
+    assert PRESET_POS in text
+    return text
+
+
+@pytest.mark.parametrize("where", ["wall", "body.hand"])
+def test_a_position_typed_in_mm_is_refused_naming_key_value_and_unit(tmp_path, where):
+    """A scenario file (or --set) with a body part's coordinate over 10 m: refused, naming the key, the value,
+    the unit (metres) and the value read as mm; the same keys in metres, however far, are accepted."""
+    text = _preset_text()
+
+    def load(pos="[0.6338, -0.1522, 0.1711]", size="[0.045, 0.015, 0.095]"):
+        if where == "wall":
+            body = text.replace(PRESET_POS, f"pos = {pos}").replace("size = [0.045, 0.015, 0.095]", f"size = {size}")
+        else:
+            body = text + f'\n[[body]]\nname = "hand"\npos = {pos}\nsize = {size}\n'
+        path = tmp_path / "s.toml"
+        path.write_text(body)
+        return vphri_mj.load_scenario(path)
+
     with pytest.raises(ConfigError) as e:
-        cls(pos=(634, 0, 300), **extra)
+        load(pos="[634, 0, 300]")
     msg = str(e.value)
-    assert msg.startswith(f"{key}.pos: [634.0, 0.0, 300.0] has 634 m, more than 10 m: the key is in metres (m)")
+    assert f"{where}.pos: [634.0, 0.0, 300.0] has 634 m, more than 10 m: the key is in metres (m)" in msg
     assert "[0.634, 0.0, 0.3] m" in msg
-    with pytest.raises(ConfigError, match=rf"{key}.size: .* the key is in metres"):
-        cls(size=(45, 15, 95), **extra)
-    cls(pos=(9.9, -0.35, 0.25), **extra)  # metres, however far: the unit is plausible
+    with pytest.raises(ConfigError, match=rf"{where}.size: .* the key is in metres"):
+        load(size="[45, 15, 95]")
+    load(pos="[9.9, -0.35, 0.25]")  # metres, however far: the unit is plausible (assess then refuses its reach)
+    WallConfig(pos=(0.0, 0.0, 1000.0))  # the sweeps' shared free motion moves parts 1 km up: a config may
+    BodyConfig(name="hand", pos=(0.0, 0.0, 1000.0))
 
 
 @pytest.fixture(scope="module")
@@ -258,12 +282,9 @@ def test_a_body_part_no_motion_can_reach_is_refused_by_assess(ur5e):
 def test_the_unreachable_example_exits_2_from_the_command_line(tmp_path, capsys):
     """A copy of the preset with `pos = [634, 0, 300]` (mm): `vphri assess` exits 2 naming the file and key."""
     from vphri_mj import cli
-    from vphri_mj.scenario.toml import PRESET_DIR
 
-    text = (PRESET_DIR / "ur5e-pick-place-B.toml").read_text()
-    assert "pos = [0.6338, -0.1522, 0.1711]" in text
     path = tmp_path / "mm.toml"
-    path.write_text(text.replace("pos = [0.6338, -0.1522, 0.1711]", "pos = [634, 0, 300]"))
+    path.write_text(_preset_text().replace(PRESET_POS, "pos = [634, 0, 300]"))
     assert cli.main(["assess", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert f"{path}: wall.pos: [634.0, 0.0, 300.0] has 634 m" in err and "metres (m)" in err

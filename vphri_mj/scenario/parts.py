@@ -40,18 +40,23 @@ REACH_DAMPING_RATIO = 1.0
 STIFFNESS_BAND = 100.0
 
 
-#: The largest coordinate of a body part's position or half extent taken as metres [m]: no robot arm this tool models
-#: reaches 10 m (the UR10e 1.3 m, the largest industrial arms about 4 m), and a position typed in mm, the unit of a
-#: CAD drawing or a robot's pendant, is 1000x too large: [634, 0, 300] is 0.7 km from the base. Refused, not warned.
+#: The largest coordinate of a body part's position or half extent a scenario file may give [m]: no robot arm this
+#: tool models reaches 10 m (the UR10e 1.3 m, the largest industrial arms about 4 m), and a position typed in mm, the
+#: unit of a CAD drawing or a robot's pendant, is 1000x too large: [634, 0, 300] is 0.7 km from the base. Refused,
+#: not warned (check_metres, for what a file or --set gives: the sweeps' shared free motion moves parts 1 km away).
 MM_SUSPECT_M = 10.0
 
 
-def _metres(key: str, values: tuple[float, ...]) -> None:
-    big = [v for v in values if abs(v) > MM_SUSPECT_M]
-    if big:
-        raise ConfigError(f"{key}: {list(values)} has {big[0]:g} m, more than {MM_SUSPECT_M:g} m: the key is in metres "
-                          f"(m), and a value in mm is 1000x too large ({list(values)} mm = "
-                          f"{[round(v / 1000, 6) for v in values]} m); allowed: at most {MM_SUSPECT_M:g} m each")
+def check_metres(where: str, part: WallConfig) -> None:
+    """Refuse a body part's pos or size (`where`: "wall", "body.<name>") with a coordinate over MM_SUSPECT_M: a
+    ConfigError naming the key, the value, the unit and the value read as mm."""
+    for key in ("pos", "size"):
+        values = list(getattr(part, key))
+        big = [v for v in values if abs(v) > MM_SUSPECT_M]
+        if big:
+            raise ConfigError(f"{where}.{key}: {values} has {big[0]:g} m, more than {MM_SUSPECT_M:g} m: the key is in "
+                              f"metres (m), and a value in mm is 1000x too large ({values} mm = "
+                              f"{[round(v / 1000, 6) for v in values]} m); allowed: at most {MM_SUSPECT_M:g} m each")
 
 
 def _plausible_stiffness(key: str, value: float, body_region: str) -> None:
@@ -99,8 +104,6 @@ class WallConfig:
         object.__setattr__(self, "pos", vector(f"{where}.pos", self.pos, 3))
         object.__setattr__(self, "euler", angles(f"{where}.euler", self.euler, 3))
         object.__setattr__(self, "size", vector(f"{where}.size", self.size, 3, positive=True))
-        _metres(f"{where}.pos", self.pos)
-        _metres(f"{where}.size", self.size)
         choice(f"{where}.contact_model", self.contact_model, CONTACT_MODELS)
         choice(f"{where}.body_region", self.body_region, tuple(REGIONS))
         if self.stiffness is not None:

@@ -340,6 +340,10 @@ def scenario_from_dict(doc: dict[str, Any]) -> C.ScenarioConfig:
         kwargs["covers"] = parse_covers(doc[COVER])
     if SURFACE in doc:
         kwargs["surface"] = parse_surfaces(doc[SURFACE])
+    if "wall" in kwargs:
+        scenario_parts.check_metres("wall", kwargs["wall"])
+    for body in kwargs.get("bodies", ()):
+        scenario_parts.check_metres(f"body.{body.name}", body)
     return C.ScenarioConfig(**kwargs)
 
 
