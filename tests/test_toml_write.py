@@ -38,6 +38,8 @@ NAME = st.text(st.characters(exclude_categories=("Cs",)), min_size=1, max_size=2
 #: A file path: no control characters (the loader refuses those in robot.model).
 PATH = st.text(st.characters(exclude_categories=("Cs", "Cc")), min_size=1, max_size=40)
 NUMBER = st.floats(allow_nan=False, allow_infinity=False, width=64)
+#: A body part's coordinate: a file may give at most 10 m (scenario/parts.py MM_SUSPECT_M: more is a value in mm).
+XYZ = st.floats(-10.0, 10.0, width=64)
 
 
 def test_a_description_with_a_newline_reads_back(tmp_path):
@@ -55,7 +57,7 @@ SAFE_NAME = st.from_regex(r"[A-Za-z0-9_.-]{1,20}", fullmatch=True).filter(lambda
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(description=TEXT, joints=st.lists(NAME, min_size=6, max_size=6, unique=True), site=NAME, model=PATH,
        links=st.lists(NAME, min_size=1, max_size=3, unique=True), geom=NAME, name=SAFE_NAME, part=SAFE_NAME,
-       pos=st.tuples(NUMBER, NUMBER, NUMBER), damping=st.floats(0, 1e9), kp=st.lists(st.floats(0, 1e12), min_size=6,
+       pos=st.tuples(XYZ, XYZ, XYZ), damping=st.floats(0, 1e9), kp=st.lists(st.floats(0, 1e12), min_size=6,
                                                                                     max_size=6))
 def test_every_string_and_number_round_trips(description, joints, site, model, links, geom, name, part, pos, damping,
                                              kp):
