@@ -31,6 +31,11 @@ re-run in every case. ``assess`` does all of it and returns a frozen assessment.
 - The recommended scale of a segment is the lowest over the cases of their highest safe scales: one
   setting that is safe whichever of the three drive models the robot is. A case whose task never reaches
   the segment (it stops for good on a contact in an earlier one: Search.not_reached) has no say in it.
+- Untested is not safe: a segment's search in a case is exercised only if one of its runs touched a body part in
+  the segment (an episode began in it: Search.exercised); one that touched nothing has no say either, and a
+  segment no case touched is "not-exercised" (assessment.NOT_EXERCISED): no highest safe scale, no
+  recommendation, recommended.toml keeps the scenario's speed there and says it was not assessed. A body part no
+  motion of the arm can reach is refused before anything runs (reach.py).
 """
 
 from __future__ import annotations

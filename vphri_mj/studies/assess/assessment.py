@@ -30,7 +30,8 @@ SCALE = "fraction of the robot's rated joint speed and acceleration limits, per 
 OTHERS_HELD = ("every other segment at the scenario's own scale; a body part judged only on the episodes that "
                "begin during the searched segment (segments are rest to rest)")
 RECOMMENDED_HOW = ("the lowest over the cases of their highest safe scales (a case whose task never reaches the "
-                   "segment has no say in it)")
+                   "segment, or whose runs touch no body part in it, has no say in it; a segment no case touched a "
+                   "body part in is not exercised: not assessed, the scenario's speed kept)")
 GENERATED_HOW = ("the scenario has no body parts: every region and mount at the risk map's positions along the task "
                  "(studies/assess/parts.py), one run each; a segment's search takes the parts touched in it at the "
                  "scenario's speeds (or with no verdict there), the worst first, sharing one bracket "
@@ -93,8 +94,9 @@ class Search:
         """The search in one sentence (its note where it made no run; what it did not test where it touched
         nothing)."""
         if self.status == NOT_EXERCISED:
-            runs = len(self.result.evaluations)
-            bad = len(self.result.invalid)
+            runs, bad = len(self.result.evaluations), len(self.result.invalid)
+            if not runs:
+                return (self.note or "no run") + ": no highest safe scale (not tested)"
             return (self.note + "; " if self.note else "") + (
                 f"not exercised: no body part was touched in the segment in any of the search's {runs} runs"
                 + (f" ({bad} of them invalid: {folded(self.result.invalid[0].outcome.reason)[0]})" if bad else "")
