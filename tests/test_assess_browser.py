@@ -97,7 +97,7 @@ def test_the_speed_tables_give_the_decided_values(opened):
     for got, seg in zip(per_segment, doc["segments"], strict=True):
         reached = {k: v for k, v in seg["cases"].items() if v["status"] not in ("not-reached", "not-exercised")}
         if not reached:  # untested: no recommendation, the segment's status and why
-            assert got[3] == "–" and got[6] == f"{seg['status']}: {seg['note']}"
+            assert got[3] == "–" and got[6] == seg["note"]
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1]["highest_safe_scale"] or 0.0)
         rec = seg["recommended_scale"]

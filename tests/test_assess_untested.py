@@ -73,7 +73,8 @@ def test_a_search_that_touched_nothing_is_not_exercised_never_safe():
     untouched = _search("B", 1, _of(lambda a: _rec(), 1))
     assert untouched.result.status is Status.ALL_SAFE  # what the bisection alone says
     assert not untouched.exercised and untouched.status == NOT_EXERCISED and untouched.safe_scale is None
-    assert "not exercised: no body part was touched in the segment" in untouched.said
+    assert untouched.said == ("not exercised: no body part touched in the segment in the search's 2 runs: no "
+                              "highest safe scale (not tested)")
     assert "safe" not in untouched.said.replace("highest safe scale", "")
     assert A.recommend([untouched], 2) == [None, None]
     hit = _search("B", 1, _of(lambda a: _rec([_ep(1.5, within=a <= 0.5, ratio=a / 0.5)]), 1))
@@ -98,7 +99,7 @@ def test_a_segment_exercised_in_one_case_is_exercised_and_says_which():
     assert b.status == NOT_EXERCISED
     zero = segment(0, [_search("A", 0, _of(lambda s: _rec(), 0)), _search("B", 0, _of(lambda s: _rec(), 0))])
     assert zero.status == NOT_EXERCISED and zero.recommended_scale is None
-    assert "no body part was touched in it by any run of any case (not tested)" in zero.note
+    assert zero.note == "not exercised: no run of any case touched a body part in it; the scenario's speed kept"
     assessment = SimpleNamespace(segments=(zero, one))
     assert A.Assessment.not_exercised.fget(assessment) == (0,)
 

@@ -31,7 +31,7 @@ def _cmd_assess(args) -> int:
         if rec is not None:
             said = f"{rec:.3g} ({seg['recommended_tcp_speed_mm_s']:.0f} mm/s peak TCP)"
         else:
-            said = f"none, {seg['status']}: {seg['note']}"
+            said = f"none: {seg['note']}"
         print(f"  segment {seg['segment']}: scenario {seg['scenario_scale']:.3g}, recommended {said}")
     gen = doc.get("generated_parts")
     if gen:

@@ -21,6 +21,9 @@ from .search import SearchResult, Status, Verdict
 #: The re-run's verdict where it touched no body part at all: nothing over a limit, and nothing tested.
 UNTOUCHED = "no body part touched in the re-run: nothing over a limit, and nothing tested (no verdict of safe)"
 
+#: Segment.note of a segment no case reaches.
+NOT_REACHED_NOTE = "not reached in any case (the task stops before it); the scenario's speed kept"
+
 #: The status of a segment (and of a segment in one case) that no run touched a body part in: not tested, so no
 #: highest safe scale and never "safe" (a segment is exercised if any case's runs touched a part in it).
 NOT_EXERCISED = "not-exercised"
@@ -98,8 +101,8 @@ class Search:
             if not runs:
                 return (self.note or "no run") + ": no highest safe scale (not tested)"
             return (self.note + "; " if self.note else "") + (
-                f"not exercised: no body part was touched in the segment in any of the search's {runs} runs"
-                + (f" ({bad} of them invalid: {folded(self.result.invalid[0].outcome.reason)[0]})" if bad else "")
+                f"not exercised: no body part touched in the segment in the search's {runs} runs"
+                + (f" ({bad} invalid: {folded(self.result.invalid[0].outcome.reason)[0]})" if bad else "")
                 + ": no highest safe scale (not tested)")
         return self.note or self.result.summary()
 
@@ -177,10 +180,9 @@ class Segment:
         """Why a segment has no recommendation, in words (empty where it has one)."""
         if self.status == NOT_EXERCISED:
             reached = [cs.case for cs in self.cases if cs.decided.search.status != "not-reached"]
-            return ("not assessed: reached in no case (the task stops before it)" if not reached else
-                    "not assessed: no body part was touched in it by any run of any case (not tested); the "
-                    "scenario's speed kept")
-        return ("no safe speed in the bracket: the scenario's speed kept (NOT SAFE)" if self.status == "none-safe"
+            return (NOT_REACHED_NOTE if not reached else
+                    "not exercised: no run of any case touched a body part in it; the scenario's speed kept")
+        return ("no safe speed in the bracket (NOT SAFE); the scenario's speed kept" if self.status == "none-safe"
                 else "")
 
 

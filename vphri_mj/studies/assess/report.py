@@ -130,11 +130,11 @@ def speed_rows(a: Assessment) -> tuple[tuple, ...]:
     rows = []
     for seg in a.segments:
         reached = {cs.case: cs for cs in seg.cases if cs.decided.search.status not in ("not-reached", NOT_EXERCISED)}
-        skipped = sorted({cs.case for cs in seg.cases} - set(reached))
-        note = f" (not reached or not exercised in case {', '.join(skipped)})" if skipped else ""
+        skipped = [f"case {cs.case} {cs.decided.search.status}" for cs in seg.cases if cs.case not in reached]
+        note = f" ({', '.join(skipped)})" if skipped else ""
         if not reached:
-            rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, None, None, None,
-                         f"{seg.status}: {seg.note}", None))
+            rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, None, None, None, seg.note,
+                         None))
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1].decided.search.safe_scale or 0.0)
         b = _reason(c.decided.search)

@@ -20,6 +20,7 @@ from ...scenario.write import scenario_to_toml
 from .assess import HI, LO, TOL, Runner, assess, check
 from .assessment import (
     GENERATED_HOW,
+    NOT_REACHED_NOTE,
     OTHERS_HELD,
     RECOMMENDED_HOW,
     SCALE,
@@ -172,7 +173,7 @@ def recommended_toml(a: Assessment) -> str:
     for i in untested:
         seg = a.segments[i]
         head.append(f"# Segment {i}: NOT ASSESSED, the scenario's own scale {seg.scenario_scale:g} kept: "
-                    + ("reached in no case (the task stops before it)." if "reached in no case" in seg.note else
+                    + ("reached in no case (the task stops before it)." if seg.note == NOT_REACHED_NOTE else
                        "not tested by any body part (no run of any case touched one in it)."))
     out = dataclasses.replace(a.recommended_config, name=f"{a.config.name}-recommended")
     return "\n".join(head) + "\n" + scenario_to_toml(out)
