@@ -354,7 +354,8 @@ def test_ur5e_pick_place_segments_no_part_comes_near_are_not_exercised(ur5e_asse
     untested = [line for line in md.split("## Recommended speed per segment")[1].split("## Risk map")[0].splitlines()
                 if line.startswith(("| 3 |", "| 6 |"))]
     assert len(untested) == 2 + 2 * 3  # Table 2's row and Table 3's three (one per case) of each
-    assert all("not-exercised" in line or "not-reached" in line for line in untested)
+    assert all(any(w in line for w in ("not-exercised", "not exercised:", "not-reached")) for line in untested)
+    assert sum("not exercised: no run of any case touched a body part in it" in line for line in untested) == 2
     assert not any("whole bracket safe" in line or "no contact in the segment" in line for line in untested)
     assert "Not exercised (not assessed, the scenario's speed kept): segments 0, 1, 2, 3, 6" in md
     ((message, count),) = [w for w in a.warnings if "stability number" in w[0]]
