@@ -192,6 +192,36 @@ def test_a_run_s_warnings_are_captured_once_each_and_not_printed(capsys):
     assert "stability number" not in capsys.readouterr().err
 
 
+def test_each_thread_captures_its_own_run_s_warnings(caplog):
+    """Two runs in two threads at once (the search threads, a Dask worker's threads): each collects its own
+    warnings; a thread that does not capture, meanwhile, logs as before (its record reaches the root's handlers)."""
+    import threading
+
+    log = logging.getLogger("vphri_mj.run.stability")
+    inside, done = threading.Barrier(3), threading.Barrier(3)
+    got = {}
+
+    def run(name):
+        with captured_warnings() as warned:
+            inside.wait()
+            log.warning("from %s", name)
+            done.wait()
+        got[name] = list(warned)
+
+    threads = [threading.Thread(target=run, args=(n,)) for n in ("one", "two")]
+    for t in threads:
+        t.start()
+    inside.wait()
+    with caplog.at_level(logging.WARNING):
+        log.warning("from the main thread")
+    done.wait()
+    for t in threads:
+        t.join()
+    assert got == {"one": ["from one"], "two": ["from two"]}
+    assert [r.getMessage() for r in caplog.records] == ["from the main thread"]
+    assert logging.getLogger("vphri_mj").propagate is True  # restored when the last capture ends
+
+
 def test_every_warning_is_counted_once_per_run():
     """Assessment.warnings: each message once, with the number of distinct runs that gave it, most first."""
     futs = {1: {"warnings": ["a", "b"]}, 2: {"warnings": ["a"]}, 3: {"warnings": []}}

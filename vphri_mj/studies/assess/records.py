@@ -30,6 +30,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import logging
+import threading
 from typing import Any
 
 import numpy as np
@@ -196,34 +197,61 @@ def count_warnings(records) -> tuple[tuple[str, int], ...]:
     return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]))))
 
 
-class _Collect(logging.Handler):
-    def __init__(self) -> None:
-        super().__init__(logging.WARNING)
-        self.messages: list[str] = []
+class _Router(logging.Handler):
+    """On vphri_mj's logger while any thread captures: a record of a capturing thread (a run) is collected, each
+    message once; any other is passed on to the handlers the logger had (and to the root's, where it propagated)."""
 
     def emit(self, record: logging.LogRecord) -> None:
-        msg = record.getMessage()
-        if msg not in self.messages:
-            self.messages.append(msg)
+        messages = getattr(_CAPTURE.local, "messages", None)
+        if messages is not None:
+            if record.levelno >= logging.WARNING and record.getMessage() not in messages:
+                messages.append(record.getMessage())
+            return
+        propagate, handlers = _CAPTURE.saved
+        for h in handlers:
+            if record.levelno >= h.level:
+                h.handle(record)
+        if propagate:
+            logging.getLogger().handle(record)
+
+
+class _Capture:
+    """The state of captured_warnings: the threads capturing now (depth), what the logger had before."""
+
+    def __init__(self) -> None:
+        self.lock, self.local, self.depth, self.saved = threading.Lock(), threading.local(), 0, (True, [])
+        self.router = _Router()
+
+
+_CAPTURE = _Capture()
 
 
 @contextlib.contextmanager
 def captured_warnings():
-    """Collect what vphri_mj's logger warns of (WARNING and above) while the block runs, each message once, in a
-    list it yields; the messages are not printed meanwhile (the assessment gives each once, with its count)."""
+    """Collect what vphri_mj's logger warns of (WARNING and above) in this thread while the block runs, each message
+    once, in a list it yields; they are not printed meanwhile (the assessment gives each once, with its count).
+    Thread-safe: the search threads and a Dask worker's threads each collect their own run's."""
     logger = logging.getLogger("vphri_mj")
-    handler, propagate, handlers = _Collect(), logger.propagate, list(logger.handlers)
-    logger.propagate = False
-    for h in handlers:
-        logger.removeHandler(h)
-    logger.addHandler(handler)
+    with _CAPTURE.lock:
+        if _CAPTURE.depth == 0:
+            _CAPTURE.saved = (logger.propagate, list(logger.handlers))
+            for h in _CAPTURE.saved[1]:
+                logger.removeHandler(h)
+            logger.addHandler(_CAPTURE.router)
+            logger.propagate = False
+        _CAPTURE.depth += 1
+    _CAPTURE.local.messages = messages = []
     try:
-        yield handler.messages
+        yield messages
     finally:
-        logger.removeHandler(handler)
-        for h in handlers:
-            logger.addHandler(h)
-        logger.propagate = propagate
+        _CAPTURE.local.messages = None
+        with _CAPTURE.lock:
+            _CAPTURE.depth -= 1
+            if _CAPTURE.depth == 0:
+                logger.removeHandler(_CAPTURE.router)
+                for h in _CAPTURE.saved[1]:
+                    logger.addHandler(h)
+                logger.propagate = _CAPTURE.saved[0]
 
 
 def record_of(key: str, r, warned: tuple[str, ...] = ()) -> RunRecord:
