@@ -275,7 +275,7 @@ class Assessment:
     refinements: tuple[Refinement, ...]
     finals: dict[str, FinalRun]
     recommended_config: Any
-    cycle_time_s: tuple[float, float]
+    cycle_time_s: tuple[float, float | None]  # [s]: the recommended None where a segment has no safe speed
     runs: int
     runs_in_process: int
     run_counts: tuple[dict, ...] | None

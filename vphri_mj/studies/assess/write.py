@@ -137,7 +137,7 @@ def document(a: Assessment) -> dict:
         "recommended_run": {c: _final(f) for c, f in a.finals.items()},
         "wall_time_s": a.wall_time_s,
         "refinements": [{"round": r.round, "case": r.case, "segment": r.segment, "others_at": list(r.others_at),
-                         "highest_safe_scale": r.search.result.safe_scale, "was": r.was, "now": r.now,
+                         "highest_safe_scale": r.search.safe_scale, "was": r.was, "now": r.now,
                          "summary": r.search.said, "bounded_by": bound(r.search)} for r in a.refinements],
         "runs_in_process": a.runs_in_process,
         "run_counts": None if a.run_counts is None else list(a.run_counts),
