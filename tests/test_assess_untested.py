@@ -399,8 +399,8 @@ def test_ur5e_pick_place_segments_no_part_comes_near_are_not_exercised(ur5e_asse
 @pytest.mark.slow
 def test_a_segment_unsafe_at_every_speed_gives_no_cycle_time_and_no_none_to_none(tmp_path):
     """A free face on the place spot (no transient contact with a free head is permitted): segment 1 has no safe
-    speed (NOT SAFE in recommended.toml), so no recommended cycle time is given beside it, and the refinement of
-    the failing re-run says "still no safe speed", never "kept from None to None"; segment 0 (no contact) is
+    speed (NOT SAFE in recommended.toml), so no recommended cycle time is given beside it, and the failing re-run
+    refines nothing (a refinement only lowers: never "kept from None to None"); segment 0 (no contact) is
     not-exercised, not safe."""
     from test_assess import short_place_task
 
@@ -415,5 +415,4 @@ def test_a_segment_unsafe_at_every_speed_gives_no_cycle_time_and_no_none_to_none
     assert "# NOT SAFE: segments [1] have no safe speed in the bracket" in (out / "recommended.toml").read_text()
     md = (out / "report.md").read_text()
     assert "from None to None" not in md and "none: segments \\[1\\] have no safe speed" in md
-    if a.refinements:
-        assert "still no safe speed in the bracket" in md
+    assert a.refinements == ()  # the re-run fails on segment 1, which has no safe speed already: not searched again

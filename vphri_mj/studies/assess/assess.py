@@ -333,6 +333,9 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
                                           + (f.runs[k].broke_in(win) if f.runs[k].t_interp_end_s is not None
                                              else [])}),
                                   None if generated is None else [p for p in generated if p.name in bad])
+            # a segment some case has no safe speed in already is not searched again (a refinement only lowers)
+            hopeless = {d.segment for _, d in decide(first, refined) if d.status == Status.NONE_SAFE.value}
+            failing = {c: ([i for i in segs if i not in hopeless], bad) for c, (segs, bad) in failing.items()}
             if not any(segs for segs, _ in failing.values()):
                 break
             for c, (segs, bad) in failing.items():

@@ -161,7 +161,7 @@ def case_rows(a: Assessment) -> tuple[tuple, ...]:
 
 
 def _refined(r: Refinement) -> Paragraph:
-    change = ("still no safe speed in the bracket" if r.was is None and r.now is None else
+    change = ("no recommendation for the segment before or after it" if r.was is None and r.now is None else
               f"the recommendation {'lowered' if r.now != r.was else 'kept'} from {r.was} to {r.now}")
     return Paragraph(f"Refinement {r.round} (case {r.case}): segment {r.segment} searched again with the "
                      f"other segments at their recommended scales, since the recommendation's re-run was not safe: "
