@@ -87,24 +87,26 @@ def test_the_speed_tables_give_the_decided_values(opened):
     assert len(per_case) == len(rows)
     for got, (seg, case, c) in zip(per_case, rows, strict=True):
         b = c["bounded_by"]
-        bound = b["reason"] if b else c["summary"] if c["status"] == "not-reached" else "whole bracket safe"
+        bound = (c["summary"] if c["status"] == "not-exercised" else b["reason"] if b else
+                 c["summary"] if c["status"] == "not-reached" else "whole bracket safe")
         first = c["rounds"][0]["highest_safe_scale"] if c["decided_by"] != "search" else None
         assert got == [str(seg["segment"]), case, c["status"], _f(c["highest_safe_scale"], 4),
                        _f(c["tcp_speed_mm_s"], 0), bound, c["decided_by"], _f(first, 4)]
         if c["status"] == "not-reached":
             assert bound.startswith(NOT_REACHED) and (b is None or "in the search's run" in bound)
     for got, seg in zip(per_segment, doc["segments"], strict=True):
-        reached = {k: v for k, v in seg["cases"].items() if v["status"] != "not-reached"}
-        if not reached:
-            assert got[6].startswith("not reached in any case")
+        reached = {k: v for k, v in seg["cases"].items() if v["status"] not in ("not-reached", "not-exercised")}
+        if not reached:  # untested: no recommendation, the segment's status and why
+            assert got[3] == "–" and got[6] == seg["note"]
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1]["highest_safe_scale"] or 0.0)
         rec = seg["recommended_scale"]
         assert got[3] == ("–" if rec is None else f"{rec:.4f}") and got[5] == case and got[7] == c["decided_by"]
         assert got[6].startswith("whole bracket safe" if c["bounded_by"] is None else c["bounded_by"]["reason"])
-    if doc["scenario"] == "ur5e-place-B":  # the refined report: segment 4's value is the refinement's
-        assert [(seg["segment"], c["decided_by"]) for seg, _, c in rows if c["decided_by"] != "search"] == \
-            [(4, "refinement 1")]
+    # a value decided by a refinement is one a refinement lowered (none on these fixtures since segment 3 of the
+    # UR5e task, untouched, keeps the scenario's speed: test_assess_refine)
+    lowered = {(r["segment"], r["case"]) for r in doc["refinements"] if r["now"] != r["was"]}
+    assert {(seg["segment"], case) for seg, case, c in rows if c["decided_by"] != "search"} <= lowered
     for v in doc["recommended_run"].values():
         assert ("in this re-run of recommended.toml the task stopped" in v["verdict"]) == bool(v["segments_not_run"])
 

@@ -40,6 +40,25 @@ REACH_DAMPING_RATIO = 1.0
 STIFFNESS_BAND = 100.0
 
 
+#: The largest coordinate of a body part's position or half extent a scenario file may give [m]: no robot arm this
+#: tool models reaches 10 m (the UR10e 1.3 m, the largest industrial arms about 4 m), and a position typed in mm, the
+#: unit of a CAD drawing or a robot's pendant, is 1000x too large: [634, 0, 300] is 0.7 km from the base. Refused,
+#: not warned (check_metres, for what a file or --set gives: the sweeps' shared free motion moves parts 1 km away).
+MM_SUSPECT_M = 10.0
+
+
+def check_metres(where: str, part: WallConfig) -> None:
+    """Refuse a body part's pos or size (`where`: "wall", "body.<name>") with a coordinate over MM_SUSPECT_M: a
+    ConfigError naming the key, the value, the unit and the value read as mm."""
+    for key in ("pos", "size"):
+        values = list(getattr(part, key))
+        big = [v for v in values if abs(v) > MM_SUSPECT_M]
+        if big:
+            raise ConfigError(f"{where}.{key}: {values} has {big[0]:g} m, more than {MM_SUSPECT_M:g} m: the key is in "
+                              f"metres (m), and a value in mm is 1000x too large ({values} mm = "
+                              f"{[round(v / 1000, 6) for v in values]} m); allowed: at most {MM_SUSPECT_M:g} m each")
+
+
 def _plausible_stiffness(key: str, value: float, body_region: str) -> None:
     k = REGIONS[body_region].stiffness_N_per_m
     if not k / STIFFNESS_BAND <= value <= k * STIFFNESS_BAND:

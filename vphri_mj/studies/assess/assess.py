@@ -31,6 +31,11 @@ re-run in every case. ``assess`` does all of it and returns a frozen assessment.
 - The recommended scale of a segment is the lowest over the cases of their highest safe scales: one
   setting that is safe whichever of the three drive models the robot is. A case whose task never reaches
   the segment (it stops for good on a contact in an earlier one: Search.not_reached) has no say in it.
+- Untested is not safe: a segment's search in a case is exercised only if one of its runs touched a body part in
+  the segment (an episode began in it: Search.exercised); one that touched nothing has no say either, and a
+  segment no case touched is "not-exercised" (assessment.NOT_EXERCISED): no highest safe scale, no
+  recommendation, recommended.toml keeps the scenario's speed there and says it was not assessed. A body part no
+  motion of the arm can reach is refused before anything runs (reach.py).
 """
 
 from __future__ import annotations
@@ -60,7 +65,19 @@ from .assessment import (
     worst_of,
 )
 from .parts import Part, generated_parts
-from .records import NOT_REACHED, RunRecord, evaluate, record_of, segment_outcome, windows
+from .reach import check_reach
+from .records import (
+    NOT_REACHED,
+    RunRecord,
+    captured_warnings,
+    count_warnings,
+    evaluate,
+    record_of,
+    segment_outcome,
+    touched,
+    touched_count,
+    windows,
+)
 from .rounds import case_segment, decide
 from .scales import at_scales, base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
@@ -158,6 +175,8 @@ def check(cfg, cases, lo, hi, tol, parts=None) -> None:
     if hi > 1.0:  # a scale is the fraction of the rated joint speeds and accelerations a segment runs at
         raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} (a segment's speed scale is the fraction of "
                           "the joints' rated speeds and accelerations it runs at; 1 runs them at their ratings)")
+    if cfg.body_parts:  # a part no motion can reach would be "no contact", untested, in every segment
+        check_reach(cfg)
 
 
 def runs_at(runner: Runner, cfg, cases, parts: tuple[Part, ...], scales: tuple[float, ...]) -> dict[str, dict]:
@@ -166,27 +185,6 @@ def runs_at(runner: Runner, cfg, cases, parts: tuple[Part, ...], scales: tuple[f
     from these runs; at the recommendation's, its re-run (``final_runs``)."""
     runner.prefetch(cfg, [(c, scales, p) for c in cases for p in parts])
     return {c: {p.name: run_record(runner, cfg, c, scales, p) for p in parts} for c in cases}
-
-
-def touched(records: dict[str, RunRecord], parts, win, i: int) -> tuple[list[Part], list[Part]]:
-    """The generated `parts` whose runs (`records`, by part name) reached segment i, and of those the ones
-    segment i's search runs, in this order: first the runs that failed or are invalid (no verdict: they bound
-    it, and a failed run's time is unknown, so it counts in every segment), then those with contact episodes
-    that begin in segment i, the worst (largest ratio to its limit) first. A part that reached segment i
-    without contact in it at the scales of `records` is taken as untouched in it at every speed of the segment
-    (the desired path is the same at every speed; only the tracking error differs)."""
-    reached, keyed = [], []
-    for k, p in enumerate(parts):
-        rec = records[p.name]
-        if not rec.reached(win, i):
-            continue
-        reached.append(p)
-        eps = [ep for _, ep in rec.in_segment(win, i)]
-        if rec.t_interp_end_s is None or not rec.valid:
-            keyed.append(((0, 0.0, k), p))
-        elif eps:
-            keyed.append(((1, -max(ep.ratio or 0.0 for ep in eps), k), p))
-    return reached, [p for _, p in sorted(keyed, key=lambda kp: kp[0])]
 
 
 def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float, tol: float,
@@ -202,14 +200,17 @@ def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float,
     if parts is None:
         subjects: list[Part | None] = [None]
     else:
-        reached, subjects = touched(records, parts, windows(at_scales(cfg, case, base)), i)
-        counts = {"reached": bool(reached), "parts_reached": len(reached), "parts_searched": len(subjects)}
+        win = windows(at_scales(cfg, case, base))
+        reached, subjects = touched(records, parts, win, i)
+        counts = {"reached": bool(reached), "parts_reached": len(reached), "parts_searched": len(subjects),
+                  "parts_touched": touched_count(records, reached, win, i)}
         if not reached:
             return Search(case, i, SearchResult(Status.NONE_SAFE, lo, hi, tol, None, None, (), ()), **counts,
                           note=f"{NOT_REACHED} {i} with any of the {len(parts)} body parts (each stops it earlier)")
         if not subjects:
             return Search(case, i, SearchResult(Status.ALL_SAFE, lo, hi, tol, hi, None, (), ()), **counts,
-                          note=f"none of the {len(reached)} body parts that reach the segment is touched in it")
+                          note=f"none of the {len(reached)} body parts that reach the segment is touched in it "
+                               "(not exercised)")
 
     def runner_of(part: Part | None):
         def run(a: float):
@@ -250,8 +251,11 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
     generated ones: every part in every case on `runner`, and the run of each case's worst part (the largest
     ratio to a limit: the one the report draws) once more here for its series."""
     if parts is None:
-        results = {c: simulate(at_scales(cfg, c, recommended)) for c in cases}
-        runs = {c: {c: record_of(f"{c}:final", r)} for c, r in results.items()}
+        results, runs = {}, {}
+        for c in cases:
+            with captured_warnings() as warned:
+                results[c] = simulate(at_scales(cfg, c, recommended))
+            runs[c] = {c: record_of(f"{c}:final", results[c], tuple(warned))}
     else:
         runs = runs_at(runner, cfg, cases, parts, recommended)
         results = {}
@@ -262,8 +266,9 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         w = worst_of(worst)
         series = None
         if w is not None:
-            if parts is not None:
-                results[c] = simulate(at_scales(cfg, c, recommended, by_name[w.body_part]))
+            if parts is not None:  # the runner's run once more, for its series: its warnings counted there
+                with captured_warnings():
+                    results[c] = simulate(at_scales(cfg, c, recommended, by_name[w.body_part]))
                 in_process += 1
             r = results[c]
             series = Series(np.asarray(r.t), np.asarray(r[f"{w.run_part}_force_norm"]),
@@ -271,6 +276,13 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         win = windows(at_scales(cfg, c, recommended))
         out[c] = FinalRun(c, recs, final_verdict(recs, win, parts is not None), worst, w, series)
     return out, in_process
+
+
+def warnings_of(runner: Runner, finals: dict[str, FinalRun]) -> tuple[tuple[str, int], ...]:
+    """records.count_warnings of every distinct run: the runner's and the final runs made in this process."""
+    recs = [fut.result() for fut in list(runner.futures.values()) if runner.executor.finished(fut)]
+    return count_warnings(recs + [r.as_dict() for f in finals.values() for r in f.runs.values()
+                                  if r.key.endswith(":final")])
 
 
 def _lowered(recommended, base) -> tuple[float, ...]:
@@ -315,10 +327,15 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
             failing = {}
             for c, f in finals.items():
                 bad = [k for k, r in f.runs.items() if not r.safe]
-                if bad:
-                    win = windows(at_scales(cfg, c, rec))
-                    failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)}),
+                if bad:  # the segments it made contact in, and those an invalid run broke in (records.charged; a
+                    win = windows(at_scales(cfg, c, rec))  # failed run's time is unknown: none of its own)
+                    failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)
+                                          + (f.runs[k].broke_in(win) if f.runs[k].t_interp_end_s is not None
+                                             else [])}),
                                   None if generated is None else [p for p in generated if p.name in bad])
+            # a segment some case has no safe speed in already is not searched again (a refinement only lowers)
+            hopeless = {d.segment for _, d in decide(first, refined) if d.status == Status.NONE_SAFE.value}
+            failing = {c: ([i for i in segs if i not in hopeless], bad) for c, (segs, bad) in failing.items()}
             if not any(segs for segs, _ in failing.values()):
                 break
             for c, (segs, bad) in failing.items():
@@ -340,7 +357,7 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
     def tcp(s: Search) -> float | None:
         """The peak TCP speed at a search's highest safe scale, the others at the scenario's (a segment's desired
         motion depends on its own scale alone: rest to rest)."""
-        safe = s.result.safe_scale
+        safe = s.safe_scale
         if safe is None:
             return None
         key = (s.case, s.segment, safe)
@@ -355,10 +372,12 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
                              rec_tcp[i] if recommended[i] is not None else None,
                              tuple(case_segment(s, refined, base, tcp) for s in first if s.segment == i))
                      for i in range(n))
+    scenario_ct = windows(at_scales(cfg, cfg.case, base))[-1][1]
+    not_safe = any(s.status == "none-safe" for s in segments)  # recommended.toml NOT SAFE: no cycle time to give
     return Assessment(
         config=cfg, cases=tuple(cases), lo=lo, hi=hi, tol=tol, base=base, parts=generated,
         screening_runs=0 if generated is None else len(generated) * len(cases), segments=segments,
         refinements=tuple(refinements), finals=finals, recommended_config=recommended_config,
-        cycle_time_s=(windows(at_scales(cfg, cfg.case, base))[-1][1], windows(recommended_config)[-1][1]),
+        cycle_time_s=(scenario_ct, None if not_safe else windows(recommended_config)[-1][1]),
         runs=runner.count, runs_in_process=in_process, run_counts=None if generated is None else tuple(runner.tally()),
-        wall_time_s=time.perf_counter() - t0)
+        wall_time_s=time.perf_counter() - t0, warnings=warnings_of(runner, finals))
