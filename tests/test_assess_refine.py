@@ -162,20 +162,22 @@ def test_a_refined_scale_is_what_every_output_gives(refined):
         if k != "4":
             assert other["decided_by"] == "search" and other["first_round_highest_safe_scale"] == \
                 other["highest_safe_scale"]
-    # report.md and report.html: Table 2's row 4 (recommended scale, TCP, bounding case, bound, round) and
-    # Table 3's row (segment 4, case B) give the refinement's value and bound; the first round's bound is nowhere.
+    # report.md and report.html: the decision's row 4 (speed to set, scale, bounding case, body part, bound) and
+    # the per-case table's row (segment 4, case B) give the refinement's value and bound; the first round's bound
+    # is nowhere.
     first_bound = c["rounds"][0]["bounded_by"]["reason"]
     assert first_bound != r["bounded_by"]["reason"]
-    table2 = ["4", "0.5000", f"{seg['scenario_tcp_speed_mm_s']:.0f}", f"{r['now']:.4f}", f"{tcp:.0f}", "B",
-              r["bounded_by"]["reason"], "refinement 1"]
-    table3 = ["4", "B", "found", f"{r['now']:.4f}", f"{tcp:.0f}", r["bounded_by"]["reason"], "refinement 1",
-              f"{r['was']:.4f}"]
+    b = r["bounded_by"]
+    part = f"{b['body_part']} ({b['body_region']}, {b['mount']})" if b["body_part"] else "none: an invalid run"
+    decision = ["4", "w3\u00a0→\u00a0w4", "set", f"{seg['recommended_tcp_speed_mm_s']:.0f}", f"{r['now']:.3f}", "B",
+                part, b["reason"]]
+    per_case = ["4", "B", "found", f"{r['now']:.4f}", f"{tcp:.0f}", b["reason"], "refinement 1", f"{r['was']:.4f}"]
     md = (out / "report.md").read_text()
-    assert md_rows(md, "segment")[4] == table2
-    assert md_rows(md, "segment | case")[4] == table3
+    assert md_rows(md, "segment | move")[4] == decision
+    assert md_rows(md, "segment | case")[4] == per_case
     html = (out / "report.html").read_text()
-    tables = html_tables(html)
-    assert tables[1][4] == table2 and tables[2][4] == table3
+    rows = [row for t in html_tables(html) for row in t]
+    assert decision in rows and per_case in rows
     assert first_bound not in md and first_bound not in html
 
 

@@ -79,6 +79,8 @@ class PartRecord:
     mount: str | None
     within_limits: bool | None
     episodes: tuple[EpisodeRecord, ...]
+    #: False where the part is still in contact at the run's end (the summary's ``released``: a trapped part).
+    released: bool | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,7 +121,8 @@ class RunRecord:
     @classmethod
     def from_dict(cls, d: dict) -> RunRecord:
         parts = tuple(PartRecord(p["name"], p["body_region"], p["mount"], p["within_limits"],
-                                 tuple(EpisodeRecord(**ep) for ep in p["episodes"])) for p in d["parts"])
+                                 tuple(EpisodeRecord(**ep) for ep in p["episodes"]), p.get("released"))
+                      for p in d["parts"])
         return cls(d["key"], d["valid"], tuple(d["reasons"]), parts, d["t_interp_end_s"], d.get("within_limits"),
                    d.get("verdict"))
 
@@ -134,7 +137,8 @@ def record_of(key: str, r) -> RunRecord:
         for j, ep in enumerate(p.get("episodes") or ()):
             k = min(int(np.searchsorted(t, ep["start_s"] - TIME_EPS)), len(t) - 1)
             eps.append(EpisodeRecord.of(j, ep, t_interp[k]))
-        parts.append(PartRecord(p["name"], p.get("body_region"), p.get("mount"), p.get("within_limits"), tuple(eps)))
+        parts.append(PartRecord(p["name"], p.get("body_region"), p.get("mount"), p.get("within_limits"), tuple(eps),
+                                p.get("released")))
     return RunRecord(key, bool(s.get("valid")), tuple(s.get("invalid_reasons") or ()), tuple(parts),
                      float(t_interp[-1]), s.get("within_limits"), s.get("verdict"))
 

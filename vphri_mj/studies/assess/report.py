@@ -2,13 +2,17 @@
 document model of vphri_mj.report.document from the assessment (assessment.Assessment: its searches, rounds,
 and the re-run of recommended.toml in every case with the worst episode's series).
 
-Sections: the scope (robot, model file and its SHA-256, task, body parts and mounts, cases, the standard's
-table); per body region, mount and case the limit, the worst simulated value at the recommended speeds, the
-margin, the governing criterion and the valid and invalid runs; the recommended speed per segment, the highest
-safe speed per segment and case with the bound that limits it and the round that decided it (studies/assess/
-rounds.py), and the change of the cycle time; the risk map (every body part's margin at the recommended
-speeds) and the worst episode's force and pressure over time with their limits (studies/assess/figures.py);
-the assumptions; the command that reproduces the report; provenance.
+Sections: the scope; the decision, on the first page (report_decision.py: per segment the speed to set, which
+case and body part bound it, the segments not exercised, the re-run per case with any trapped body part, the
+warnings); what was assessed (report_assessed.py: the body parts, the task, the flange path with the parts on
+it); per body region, mount and case both limits, transient and quasi-static, of force and pressure beside the
+worst simulated value of each at the recommended speeds, the margin, the governing criterion and the finding
+(one table per region with generated body parts); the recommended speed per segment, the highest safe speed per
+segment and case with the bound that limits it and the round that decided it (studies/assess/rounds.py), the
+refinements and the change of the cycle time; the risk map and the worst episodes' force and pressure over time
+with both limits (studies/assess/figures.py); the assumptions (every input that shapes the verdict); the
+appendix of the texts folded out of the tables (report_decision.Notes); the command that reproduces the report;
+provenance.
 """
 
 from __future__ import annotations
@@ -17,45 +21,19 @@ import json
 import shlex
 from pathlib import Path
 
-from ...human import iso
+from ...human.episodes import TRANSIENT_S
 from ...human.pressure import FORBIDDEN
 from ...report.document import Image, KeyValues, Paragraph, Preformatted, Report, Section, Table, fixed, percent
 from ...report.html import write_html
 from ...report.markdown import write_markdown
 from ...robots.assets import model_record
-from .assessment import GENERATED_HOW, OTHERS_HELD, RECOMMENDED_HOW, Assessment, Refinement, WorstEpisode, positions
-from .figures import risk_map, worst_figure
+from .assessment import OTHERS_HELD, RECOMMENDED_HOW, Assessment, Refinement, WorstEpisode, positions
+from .figures import episode_title, risk_map, worst_figure
+from .report_assessed import CANNOT_SEE, STANDARD, assessed_section, assumptions_section, limits_of
+from .report_decision import NOT_EXERCISED, Notes, decision_rows, decision_section
 from .search import evaluations_needed, grid_evaluations
 
-STANDARD = ("ISO/TS 15066:2016 Annex A, Table A.2 (quasi-static force limit, effective spring constant and "
-            "effective mass per body region; transient limit twice the quasi-static one; no transient contact "
-            "with the skull, forehead and face: a free head may not be touched at all, a clamped one is held to "
-            "the quasi-static limit), as public copies of the table give it")
-
-#: What the simulation does not see, said in every report (docs/standard-notes.md gives the details).
-CANNOT_SEE = (
-    "The body part is a box with one linear spring (Annex A's effective spring constant) and, where free, one "
-    "effective mass: no tissue layers, no bone, no pain onset, no injury model.",
-    "Only the body parts and positions given are assessed: a contact elsewhere along the task is not seen.",
-    "The robot is its MJCF model: its masses, inertias, joint friction and controller are what the file and "
-    "the scenario say, not a measured robot; sensors are modelled, not read.",
-    "A result is a prediction to confirm by measurement with a force/pressure measuring device (ISO/PAS 5672).",
-)
-
-
-#: The worst value and the limit of each governing criterion: (episode keys of the value and the limit, unit).
-CRITERIA = {FORBIDDEN: ("transient_peak_N", "transient_limit_N", "N"),  # a free head: its limit 0 N
-            "force transient": ("transient_peak_N", "transient_limit_N", "N"),
-            "force quasi-static": ("peak_force_N", "limit_N", "N"),
-            "pressure transient": ("transient_peak_pressure_N_per_cm2", "transient_pressure_limit_N_per_cm2", "N/cm²"),
-            "pressure quasi-static": ("peak_pressure_N_per_cm2", "pressure_limit_N_per_cm2", "N/cm²")}
-
-
-def _criterion(ep: dict) -> tuple[float | None, float | None, str]:
-    """(limit, worst value, unit) of an episode's governing criterion."""
-    key = ep["governing_limit"] if ep["governing_limit"] in CRITERIA else f"force {ep.get('kind')}"
-    value, limit, unit = CRITERIA.get(key, CRITERIA["force transient"])
-    return ep.get(limit), ep.get(value), unit
+__all__ = ("CANNOT_SEE", "STANDARD", "build_report", "case_rows", "region_rows", "write_report")
 
 
 def _runs(a: Assessment, case: str, part: str | None) -> tuple[int, int]:
@@ -74,193 +52,232 @@ def _runs(a: Assessment, case: str, part: str | None) -> tuple[int, int]:
     return sum(seen.values()), sum(not v for v in seen.values())
 
 
-def region_rows(a: Assessment) -> tuple[tuple, ...]:
-    """One row per body region, mount and case, at the recommended speeds: the worst over the region's body
-    parts (with generated parts: over the positions along the task) by ratio to its governing limit; an
-    invalid run is no verdict and is counted, never drawn on."""
-    rows = []
+#: The four criteria of a region's table: (header, the episode's peak key, which phase it is measured in, unit).
+PHASES = (("force transient [N]", "transient_peak_N", None), ("force quasi-static [N]", "peak_force_N", "quasi-static"),
+          ("pressure transient [N/cm²]", "transient_peak_pressure_N_per_cm2", None),
+          ("pressure quasi-static [N/cm²]", "peak_pressure_N_per_cm2", "quasi-static"))
+
+
+def _episodes(final, w: WorstEpisode) -> list[dict]:
+    """Every episode (its summary) of a body part's valid run at the recommendation."""
+    if not w.valid:
+        return []
+    run = final.runs[w.body_part] if w.body_part in final.runs else next(iter(final.runs.values()))
+    return [e.summary for p in run.parts if p.name == w.run_part for e in p.episodes]
+
+
+def _cell(worst: float | None, limit: float) -> str:
+    """"worst / limit", kept on one line (no-break spaces)."""
+    return f"{'–' if worst is None else f'{worst:.0f}'}\u00a0/\u00a0{limit:g}"
+
+
+def _held(final) -> set[str]:
+    """The body parts (their names in the assessment) still clamped at the end of the case's re-run."""
+    out = set()
+    for key, run in final.runs.items():
+        for p in run.parts:
+            if getattr(p, "released", None) is False:
+                out.add(p.name if len(final.runs) == 1 else key)
+    return out
+
+
+def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tuple, ...]]:
+    """Per body region its rows, one per mount and case, at the recommended speeds: both limits of force and
+    pressure (transient and quasi-static) beside the worst value of each over the region's body parts (with
+    generated parts: over the positions along the task), the margin to the governing limit and where it is
+    found; a part still clamped at the run's end is named (trapped), never "within"; an invalid run is no
+    verdict and is counted, never drawn on."""
+    notes = notes or Notes()
+    out: dict[str, list[tuple]] = {}
     generated = a.parts is not None
     for case, final in a.finals.items():
+        held = _held(final)
         groups: dict[tuple, list[WorstEpisode]] = {}
         for w in final.worst_episodes:
             groups.setdefault((w.body_region, w.mount) if generated else (w.body_part,), []).append(w)
         for ws in groups.values():
-            valid = [w for w in ws if w.valid]
-            hit = [w for w in valid if w.episode]
             region, mount = ws[0].body_region, ws[0].mount
-            if generated:
-                runs = [sum(x) for x in zip(*(_runs(a, case, w.body_part) for w in ws), strict=True)]
-            else:
-                runs = _runs(a, case, None)
+            runs = ([sum(x) for x in zip(*(_runs(a, case, w.body_part) for w in ws), strict=True)] if generated
+                    else _runs(a, case, None))
+            valid = [w for w in ws if w.valid]
+            eps = [e for w in valid for e in _episodes(final, w)]
+            cells = []
+            for (_, key, phase), limit in zip(PHASES, limits_of(region, mount), strict=True):
+                vals = [e[key] for e in eps if e.get(key) is not None and (phase is None or e.get("kind") == phase)]
+                cells.append(_cell(max(vals) if vals else None, limit))
+            hit = [w for w in valid if w.episode]
+            trapped = sorted(w.body_part if generated else w.run_part for w in ws
+                             if (w.body_part if generated else w.run_part) in held)
             if hit:
                 w = max(hit, key=lambda x: x.episode["ratio"])
-                ep = w.episode
-                limit, worst, unit = _criterion(ep)
-                margin, crit = 1.0 - ep["ratio"], ep["governing_limit"]
+                margin, crit = 1.0 - w.episode["ratio"], w.episode["governing_limit"]
                 if crit == FORBIDDEN:  # a free skull or face touched: over whatever the force (iso.forbidden)
-                    crit = "no contact permitted (no transient contact with a free head)"
-                where = w.position
+                    crit = "no contact permitted"
+                finding = f"{'within' if w.episode['ratio'] <= 1.0 else 'OVER'}: {crit} ({w.position})"
             elif valid:
-                limit, worst, unit = iso.transient_limit_N(region, mount), 0.0, "N"
-                margin, crit, where = 1.0, "no contact", ""
+                margin, finding = None, "not touched (untested)"
             else:
-                limit, worst, unit, margin, crit, where = None, None, "", None, "no valid run", ""
-            rows.append((region, mount, case, limit, worst, unit, margin, crit, where, *runs))
-    return tuple(rows)
+                margin, finding = None, "no valid run"
+            if trapped:
+                finding = (f"TRAPPED: {', '.join(trapped[:2])}{' and more' if len(trapped) > 2 else ''} still "
+                           "clamped at the end; " + finding)
+            valid_runs, invalid_runs = runs
+            out.setdefault(region, []).append((mount, case, *cells, margin, finding,
+                                               f"{valid_runs}\u00a0/\u00a0{invalid_runs}"))
+    return {k: tuple(v) for k, v in out.items()}
 
 
-def _reason(search) -> str | None:
+REGION_HEADER = ("mount", "case", *(h for h, *_ in PHASES), "margin [-]", "finding: governing criterion (where)",
+                 "runs valid / invalid")
+
+
+CAPTION = ("each criterion's worst simulated value / its limit at the recommended speeds, the margin to the governing "
+           "limit (1 - worst / limit) and the finding, and the runs")
+
+
+def region_tables(a: Assessment, notes: Notes) -> tuple[Table, ...]:
+    """The verdict tables: one per region with generated body parts, else one for all the scenario's parts."""
+    rows = region_rows(a, notes)
+    formats = {"margin [-]": percent(0)}
+    if a.parts is None:
+        header = ("region", *REGION_HEADER)
+        return (Table(header, tuple((g, *r) for g, rs in rows.items() for r in rs), caption=f"Per body part and "
+                      f"case: {CAPTION}", formats=formats),)
+    return tuple(Table(REGION_HEADER, rs, caption=f"{g} (all {len(positions(a.parts))} positions)", formats=formats)
+                 for g, rs in rows.items())
+
+
+def _reason(search, notes: Notes) -> str | None:
     b = search.result.bound
-    return None if b is None else b.outcome.reason
+    return None if b is None else notes.fold(b.outcome.reason)
 
 
-def speed_rows(a: Assessment) -> tuple[tuple, ...]:
-    """Table 2: per segment the recommendation, the case that bounds it and the bound that limits it there,
-    with the round that decided it (rounds.py: the refinement's own bound where a refinement lowered it)."""
-    rows = []
-    for seg in a.segments:
-        reached = {cs.case: cs for cs in seg.cases if cs.decided.search.status != "not-reached"}
-        skipped = sorted({cs.case for cs in seg.cases} - set(reached))
-        note = f" (not reached in case {', '.join(skipped)}: the task stops earlier)" if skipped else ""
-        if not reached:
-            rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, None, None, None,
-                         "not reached in any case: the scenario's speed kept, unassessed", None))
-            continue
-        case, c = min(reached.items(), key=lambda kv: kv[1].decided.search.result.safe_scale or 0.0)
-        b = _reason(c.decided.search)
-        rows.append((seg.index, seg.scenario_scale, seg.scenario_tcp_speed_mm_s, seg.recommended_scale,
-                     seg.recommended_tcp_speed_mm_s, case, ("whole bracket safe" if b is None else b) + note,
-                     c.decided_by))
-    return tuple(rows)
-
-
-def case_rows(a: Assessment) -> tuple[tuple, ...]:
-    """Table 3: per segment and case the decided highest safe scale, its TCP speed, the bound that limits it
-    and the round that decided it; the first round's scale where a refinement replaced it."""
+def case_rows(a: Assessment, notes: Notes | None = None) -> tuple[tuple, ...]:
+    """Per segment and case the decided highest safe scale, its TCP speed, the bound that limits it and the
+    round that decided it; the first round's scale where a refinement replaced it."""
+    notes = notes or Notes()
     rows = []
     for seg in a.segments:
         for cs in seg.cases:
             d, first = cs.decided, cs.rounds[0]
-            b = _reason(d.search)
-            why = b if b else d.search.said if d.search.status == "not-reached" else "whole bracket safe"
-            rows.append((seg.index, cs.case, d.search.status, d.search.result.safe_scale, d.tcp_speed_mm_s, why,
-                         cs.decided_by,
-                         first.search.result.safe_scale if cs.decided_by != first.label else None))
+            b = _reason(d.search, notes)
+            status = d.search.status
+            why = (notes.fold(d.search.said) if status in ("not-reached", NOT_EXERCISED) else b if b else
+                   "whole bracket safe")
+            scale = None if status in ("not-reached", NOT_EXERCISED) else d.search.result.safe_scale
+            rows.append((seg.index, cs.case, status, scale, d.tcp_speed_mm_s if scale is not None else None, why,
+                         cs.decided_by, first.search.result.safe_scale if cs.decided_by != first.label else None))
     return tuple(rows)
 
 
-def _refined(r: Refinement) -> Paragraph:
-    return Paragraph(f"Refinement {r.round} (case {r.case}): segment {r.segment} searched again with the "
-                     f"other segments at their recommended scales, since the recommendation's re-run was not safe: "
-                     f"{r.search.said}; the recommendation {'lowered' if r.now != r.was else 'kept'} from "
-                     f"{r.was} to {r.now} (Tables 2 and 3 give the value and the bound of the round that "
-                     "decides it).")
+def refinement_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
+    """Each refinement: round, case, segment, what its search found (folded) and what became of the value."""
+    def change(r: Refinement) -> str:
+        if r.was is None and r.now is None:
+            return "still no safe speed"
+        return f"{'lowered' if r.now != r.was else 'kept'}: {r.was if r.was is None else f'{r.was:.4f}'} -> " \
+               f"{r.now if r.now is None else f'{r.now:.4f}'}"
+    return tuple((r.round, r.case, r.segment, notes.fold(r.search.said), change(r)) for r in a.refinements)
+
+
+def _index(final, w: WorstEpisode) -> int | None:
+    """The worst episode's number in its run (the record's, matched by its start)."""
+    for e in (e for run in final.runs.values() for p in run.parts if p.name == w.run_part for e in p.episodes):
+        if e.summary.get("start_s") == w.episode.get("start_s"):
+            return e.index
+    return None
+
+
+def _scope(a: Assessment) -> KeyValues:
+    cfg = a.config
+    model = model_record(cfg.robot.model)
+    if a.parts is not None:
+        regions = len({p.body_region for p in a.parts})
+        mounts = len({p.mount for p in a.parts})
+        parts = (f"none in the scenario: {len(a.parts)} generated ({regions} regions x {mounts} mounts x "
+                 f"{len(positions(a.parts))} positions along the task), one run each")
+    else:
+        parts = ", ".join(f"{n} ({p.body_region}, {p.mount})" for n, p in cfg.body_parts)
+    return KeyValues((
+        ("scenario", cfg.name), ("robot", f"{cfg.robot.model}: {model['model_file']}"),
+        ("model sha256", model["model_sha256"]),
+        ("task", f"{len(a.segments)} segments through {len(cfg.task.waypoints)} waypoints"
+                 + (", back home" if cfg.task.return_home else "")),
+        ("body parts", parts), ("cases", ", ".join(sorted(set(a.cases)))),
+        ("standard", "ISO/TS 15066:2016 Annex A (Assumptions)")))
 
 
 def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
-    cfg = a.config
-    task = cfg.task
     gen = a.parts is not None
-    model = model_record(cfg.robot.model)
-    if gen:
-        regions = list(dict.fromkeys(p.body_region for p in a.parts))
-        mounts = list(dict.fromkeys(p.mount for p in a.parts))
-        where = positions(a.parts)
-        parts = (f"none in the scenario: {len(a.parts)} generated, one run each: every ISO/TS 15066 Annex A region "
-                 f"({', '.join(regions)}), {' and '.join(mounts)}, at the risk map's positions along "
-                 f"the task ({', '.join(where)} of the flange path), each the scenario's [wall] box "
-                 f"(half extents {', '.join(f'{x:g}' for x in cfg.wall.size)} m)")
-        described = tuple((f"{g}: spring [N/mm], effective mass if transient [kg], contact model",
-                           f"{iso.region(g).stiffness_N_per_mm:g}, {iso.region(g).mass_kg:g}, {cfg.wall.contact_model}")
-                          for g in regions)
-    else:
-        parts = ", ".join(f"{n} ({p.body_region}, {'transient' if p.transient else 'clamped'})"
-                          for n, p in cfg.body_parts)
-        described = tuple((f"{n}: spring [N/mm], effective mass [kg], contact model",
-                           f"{p.ks / 1e3:g}, {'clamped (none)' if not p.transient else f'{p.m_h:g}'}, "
-                           f"{p.contact_model}") for n, p in cfg.body_parts)
-    scope = KeyValues((
-        ("scenario", cfg.name), ("robot", cfg.robot.model), ("model file", Path(model["model_file"]).name),
-        ("model sha256", model["model_sha256"]),
-        ("task", f"{len(a.segments)} segments through {len(task.waypoints)} waypoints, dwell {task.dwell:g} s, "
-                 f"order {task.order}" + (", back home" if task.return_home else "")),
-        ("body parts", parts), ("cases", ", ".join(sorted(set(a.cases)))), ("standard", STANDARD),
-        ("timestep [ms]", cfg.timestep * 1e3)))
+    notes = Notes()
+    decision = decision_section(a, notes)
     verdicts = Section("Verdicts per body region, mount and case", (
-        Paragraph("At the recommended speeds (recommended.toml, run once more in every case): "
-                  + "; ".join(f"case {c}: {f.verdict.verdict}" for c, f in a.finals.items()) + "."),
-        Table(("region", "mount", "case", "limit", "worst", "unit", "margin [-]", "governing criterion", "where",
-               "valid runs", "invalid runs"), region_rows(a),
-              caption="The limit of the governing criterion, the worst simulated value at the recommended speeds "
-                      "(where: the body part or position it is found at), the margin to the limit, and the valid "
-                      "and invalid runs " + ("of the region and mount in the case (all positions)" if
-                                             gen else "of the case's searches"),
-              formats={"limit": fixed(0), "worst": fixed(1), "margin [-]": percent(1)}),
-    ))
+        Paragraph("At the recommended speeds (recommended.toml, run once more in every case), per region both limits "
+                  "of ISO/TS 15066 Annex A, force and pressure: the transient limit over a contact's first "
+                  f"{TRANSIENT_S:g} s, the quasi-static one after it. A body part still clamped at the end of its "
+                  "run is trapped: a finding whatever its peaks."
+                  + (f" One table per region: {CAPTION}, over every position along the task and every generated "
+                     "part of the region and mount." if gen else "")),
+        *region_tables(a, notes),
+    ), page_break=True)
     figures = []
     for case, final in a.finals.items():
         w = final.worst
         if w is not None and final.series is not None:
-            figures.append(Image.of(worst_figure(case, final.series, w.episode, w.body_part),
-                                    f"Case {case}: contact force and peak pressure on {w.body_part} "
-                                    f"({w.body_region}, {w.mount}) over its worst episode, with the transient "
-                                    "and quasi-static limits", alt=f"force and pressure of case {case}'s worst episode",
-                                    name=f"worst-episode-{case}"))
+            k = _index(final, w)
+            named = episode_title(case, w.episode, f"{w.body_part} ({w.body_region}, {w.mount})", k)
+            figures.append(Image.of(
+                worst_figure(case, final.series, w.episode, w.body_part, w.body_region, w.mount, k),
+                f"The worst episode at the recommended speeds, {named}: contact force and peak pressure with the "
+                "transient and the quasi-static limits",
+                alt=f"force and pressure of case {case}'s worst episode", name=f"worst-episode-{case}"))
     if not figures:
         figures.append(Paragraph("No contact at the recommended speeds in any case: no force to draw."))
+    regions = list(dict.fromkeys(p.body_region for p in a.parts)) if gen else []
     risk = Section("Risk map", (
         Paragraph("Every body part's margin to its governing limit (1 - worst value / limit; force and pressure, "
                   "transient and quasi-static) in its run at the recommended speeds, one panel per case"
                   + (f": the {len(a.parts)} generated body parts ({len(regions)} regions x "
-                     f"{len(mounts)} mounts x {len(where)} positions along the task), one run each."
-                     if gen else ": the scenario's own body parts.")),
+                     f"{len({p.mount for p in a.parts})} mounts x {len(positions(a.parts))} positions along the task), "
+                     "one run each." if gen else ": the scenario's own body parts.")),
         Image.of(risk_map(a), "Risk map at the recommended speeds: margin by body region and mount (rows) and "
                                 "position (columns), per case", alt="risk map of margins", name="risk-map"),
     ))
     scenario_ct, recommended_ct = a.cycle_time_s
-    speeds = Section("Recommended speed per segment", (
+    refined = refinement_rows(a, notes)
+    speeds = Section("Speeds per segment and case", (
         Paragraph(f"Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits, "
                   f"searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
                   f"most {evaluations_needed(a.lo, a.hi, a.tol)} runs a search, where a grid of the same resolution "
                   f"takes {grid_evaluations(a.lo, a.hi, a.tol)}); {OTHERS_HELD}. The recommendation is "
-                  f"{RECOMMENDED_HOW}. {a.runs} runs in all."),
-        Table(("segment", "scenario scale [-]", "scenario TCP [mm/s]", "recommended scale [-]",
-               "recommended TCP [mm/s]", "bounding case", "bounded by", "decided by"), speed_rows(a),
-              caption="Peak TCP speed of the desired motion in each segment, at the scenario's and the recommended "
-                      "scales; the bounding case's bound, of the round that decided its scale (search: the others "
-                      "at the scenario's scales; refinement k: at their recommended scales)",
-              formats={"scenario scale [-]": fixed(4), "recommended scale [-]": fixed(4),
-                       "scenario TCP [mm/s]": fixed(0), "recommended TCP [mm/s]": fixed(0)}),
-        *(_refined(r) for r in a.refinements),
+                  f"{RECOMMENDED_HOW} (Table 1). {a.runs} runs in all."),
         Table(("segment", "case", "status", "highest safe scale [-]", "TCP [mm/s]", "bounded by", "decided by",
-               "first round's scale [-]"), case_rows(a),
+               "first round's scale [-]"), case_rows(a, notes),
               caption="Per segment and case the highest safe scale, its peak TCP speed and the bound that limits it, "
                       "from the round that decided it; the first round's scale (the search, the others at the "
                       "scenario's scales) only where a refinement replaced it",
               formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
                        "first round's scale [-]": fixed(4)}),
+        *((Table(("round", "case", "segment", "searched again (the others at their recommended scales)",
+                  "the value"), refined,
+                 caption="The refinements: a segment searched again where the recommendation's re-run was not safe"),)
+          if refined else ()),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
-                   ("cycle time at the recommended speeds [s]", recommended_ct),
+                   ("cycle time at the recommended speeds [s]",
+                    recommended_ct if not any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
+                    else "none: a segment has no safe speed (recommended.toml: NOT SAFE)"),
                    ("cycle time change, recommended - scenario [s] (negative: faster)",
                     recommended_ct - scenario_ct)), caption="Cycle time"),
     ), page_break=True)
     forces = Section("The worst episodes", tuple(figures))
-    assumptions = Section("Assumptions", (
-        KeyValues(described, caption="Body parts"),
-        *((Paragraph("Generated body parts: " + GENERATED_HOW + ". A part that reached a segment without contact "
-                     "in it at the scenario's speeds is taken as untouched in it at every speed (the desired path "
-                     "is the same at every speed; only the tracking error changes)."),) if gen else ()),
-        Paragraph(f"Timestep {cfg.timestep * 1e3:g} ms for physics and control; validity rules of docs/design-notes.md "
-                  "('Valid runs only'): an invalid run gives no verdict and bounds the search from above."),
-        *(Paragraph(t) for t in CANNOT_SEE),
-    ))
     reproduce = Section("Reproduce", (Preformatted(shlex.join(command), caption="The command that wrote this "
                                                                                 "report"),))
     prov = Section("Provenance", (KeyValues(tuple((k, v if not isinstance(v, (list, dict)) else json.dumps(v))
                                                   for k, v in run_json.items()), caption="run.json"),))
-    return Report(title=f"Collision assessment: {cfg.name}",
+    body = (decision, assessed_section(a), verdicts, speeds, risk, forces, assumptions_section(a))
+    return Report(title=f"Collision assessment: {a.config.name}",
                   subtitle="vphri assess: the safe speed of every task segment, simulated (ISO/TS 15066 Annex A)",
-                  scope=scope, sections=(verdicts, speeds, risk, forces, assumptions, reproduce, prov))
+                  scope=_scope(a), sections=(*body, notes.section(), reproduce, prov))
 
 
 def write_report(directory: Path, a: Assessment, command: list[str], run_json: dict) -> list[Path]:
