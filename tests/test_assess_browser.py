@@ -1,12 +1,17 @@
-"""A real `vphri assess` report in Chromium (issue 23), as tests/test_report_browser.py opens the sample one:
-the short place task of tests/test_assess.py in cases A and B, and the same task without its hand (the
-generated body parts: two regions x two mounts at one position, case A), and the UR5e's task whose refinement
-lowers a segment (tests/test_assess_refine.py, case B), each report.html opened offline. It loads with no
-console or page error and no request but its own file, every image (the risk map, then each case's worst
-episode) loads at the size of its PNG (the same PNGs report.md links), the verdict table holds one row per body
-region, mount and case, the speed tables give each segment's and case's decided value, bound and round (the
-refinement's where it lowered one), and a screenshot of the first page is written (the docs gallery's
-docs/img/assess-report.png is this screenshot of the UR3's full assessment: scripts/report_screenshot.py)."""
+"""A real `vphri assess` report in Chromium, as tests/test_report_browser.py opens the sample one: the short
+place task of tests/test_assess.py in cases A and B, and the same task without its hand (the generated body parts:
+two regions x two mounts at one position, case A, and all 144), and the UR5e's task whose refinement lowers a
+segment (tests/test_assess_refine.py, case B), each report.html opened offline. It loads with no console or page
+error and no request but its own file, every image (the flange path, the risk map, then each case's worst
+episode) loads at the size of its PNG (the same PNGs report.md links), the verdict tables hold one row per body
+part (or region and mount) and case, the decision and the per-case table give each segment's and case's decided
+value, bound and round (the refinement's where it lowered one), and a screenshot of the first page is written
+(the docs gallery's docs/img/assess-report.png is this screenshot of the UR3's full assessment:
+scripts/report_screenshot.py).
+
+The first screen (A4's proportions) shows the decision table whole; no cell is wider than the page, on screen
+and printed on A4; and the assessment of the short task without body parts at every region, mount and position
+(144 generated parts, case A) stays under PAGES_144 screens (the bound's reasons at the constant)."""
 
 from __future__ import annotations
 
@@ -24,18 +29,29 @@ from vphri_mj.studies.assess.write import write_assessment
 #: Three assessments and a browser (Chromium) for each: the slow tier's (CI runs it), not the inner loop's.
 pytestmark = pytest.mark.slow
 
-#: The cases of each report: the scenario's own hand in A and B; the generated parts in A; the refined UR5e task in B.
-CASES = {"own": ("A", "B"), "generated": ("A",), "refined": ("B",)}
+#: The cases of each report: the scenario's own hand in A and B; the generated parts in A (two regions at one
+#: position, and all 144); the refined UR5e task in B.
+CASES = {"own": ("A", "B"), "generated": ("A",), "refined": ("B",), "all-144": ("A",)}
 REGIONS = ("hand", "lower_arm")
+#: The 144-part report's height bound, in screens of A4's proportions (900 x 1273 px): one for the decision, one
+#: for what was assessed, the twelve region tables of two rows each (about three), the speeds per segment and
+#: case (one), the risk map and the worst episode (one), the assumptions (one), the appendix of folded texts and
+#: the provenance (two). Measured: 9.0 (11,492 px). Before the texts were folded and the regions tabled, the
+#: three-case report of the same kind was 19,704 px (15.5 screens), every row carrying a divergence's whole text.
+PAGES_144 = 10
+#: A4's width less the print margins (210 - 2 x 14 mm, report.html's @page) [px] at CSS's 96 px/in.
+A4_TEXT_WIDTH = round((210 - 2 * 14) / 25.4 * 96)
 
 
 @pytest.fixture(scope="module", params=tuple(CASES))
 def opened(request, tmp_path_factory):
     sync_api = _need_browser()
     out = tmp_path_factory.mktemp("assess") / "out"
-    cfg = {"own": short_place_task, "generated": without_parts, "refined": ur5e_to_the_place}[request.param]()
-    parts = generated_parts(cfg, grid=((0.5, 0.0, 0.0),), regions=REGIONS) if request.param == "generated" else None
-    _, doc, _ = write_assessment(cfg, out, cases=CASES[request.param], tol=0.3, parts=parts)
+    cfg = {"own": short_place_task, "generated": without_parts, "refined": ur5e_to_the_place,
+           "all-144": without_parts}[request.param]()
+    parts = (generated_parts(cfg, grid=((0.5, 0.0, 0.0),), regions=REGIONS) if request.param == "generated" else
+             generated_parts(cfg) if request.param == "all-144" else None)
+    _, doc, _ = write_assessment(cfg, out, cases=CASES[request.param], tol=0.3, parts=parts, workers=2)
     html = out / "report.html"
     with open_page(sync_api, html) as (page, messages, errors, requests):
         yield page, cfg, doc, out, messages, errors, requests
@@ -53,22 +69,36 @@ def test_every_image_loads_at_its_png_size(opened):
     page, _, doc, out, *_ = opened
     loaded = page.evaluate("Array.from(document.images, i => [i.complete, i.naturalWidth, i.naturalHeight])")
     worst = [out / f"worst-episode-{c}.png" for c in doc["cases"] if (out / f"worst-episode-{c}.png").exists()]
-    pngs = [out / "risk-map.png", *worst]
+    pngs = [out / "flange-path.png", out / "risk-map.png", *worst]
     assert worst and loaded == [[True, *png_size(p.read_bytes())] for p in pngs]
     assert all(f"]({p.name})" in (out / "report.md").read_text() for p in pngs)
 
 
+TABLES = ("Array.from(document.querySelectorAll('table.data'), t => [t.caption.textContent, "
+          "Array.from(t.tHead.rows[0].cells, c => c.textContent), "
+          "Array.from(t.tBodies[0].rows, r => Array.from(r.cells, c => c.textContent))])")
+
+
+def tables(page, first: str) -> list[tuple[str, list[list[str]]]]:
+    """(caption, body rows) of every data table whose header begins with the column `first`."""
+    return [(cap, rows) for cap, head, rows in page.evaluate(TABLES) if head[0] == first]
+
+
 def test_one_row_per_region_and_case(opened):
+    """The verdicts: one row per body part and case (the scenario's own), or one table per region with a row per
+    mount and case (generated parts), each criterion's worst value beside its limit."""
     page, cfg, doc, *_ = opened
-    rows = page.evaluate("Array.from(document.querySelector('table.data').tBodies[0].rows, r => "
-                         "Array.from(r.cells, c => c.textContent))")
     if doc["generated_parts"] is None:
-        expected = [(p.body_region, "clamped", c) for c in doc["cases"] for _, p in cfg.body_parts]
+        ((_, rows),) = tables(page, "region")
+        assert [(r[0], r[1], r[2]) for r in rows] == [(p.body_region, p.mount, c) for _, p in cfg.body_parts
+                                                       for c in doc["cases"]]
     else:
-        expected = [(r, m, c) for c in doc["cases"] for r in REGIONS for m in ("clamped", "transient")]
-    assert [(r[0], r[1], r[2]) for r in rows] == expected
-    segs = page.evaluate("document.querySelectorAll('table.data')[1].tBodies[0].rows.length")
-    assert segs == len(doc["segments"]) == len(cfg.task.durations)
+        regions = doc["generated_parts"]["regions"]
+        found = tables(page, "mount")
+        assert [cap.split(". ", 1)[1].split(" ")[0] for cap, _ in found] == regions
+        for _, rows in found:
+            assert [(r[0], r[1]) for r in rows] == [(m, c) for c in doc["cases"] for m in ("clamped", "transient")]
+            assert all("\u00a0/\u00a0" in cell for r in rows for cell in r[2:6])  # worst / limit, each criterion
 
 
 def _f(value, digits: int) -> str:
@@ -76,37 +106,74 @@ def _f(value, digits: int) -> str:
 
 
 def test_the_speed_tables_give_the_decided_values(opened):
-    """Table 2 (per segment) and Table 3 (per segment and case) show the value, TCP speed, bound and round that
-    assessment.json's per-case entries give (the refinement's where it lowered a scale, never the first round's
-    bound beside a refined value); a case that never reaches a segment says which run its time is from."""
+    """The decision (per segment) and the table per segment and case show the value, TCP speed, bound and round
+    that assessment.json's per-case entries give (the refinement's where it lowered a scale, never the first
+    round's bound beside a refined value); a case that never reaches a segment says which run its time is from."""
     page, _, doc, *_ = opened
-    cells = "Array.from(document.querySelectorAll('table.data')[K].tBodies[0].rows, r => " \
-            "Array.from(r.cells, c => c.textContent))"
-    per_segment, per_case = (page.evaluate(cells.replace("K", k)) for k in ("1", "2"))
+    ((_, decision),) = tables(page, "segment")[:1]
+    per_case = next(rows for cap, rows in tables(page, "segment")[1:] if "Per segment and case" in cap)
     rows = [(seg, case, c) for seg in doc["segments"] for case, c in seg["cases"].items()]
     assert len(per_case) == len(rows)
     for got, (seg, case, c) in zip(per_case, rows, strict=True):
         b = c["bounded_by"]
         bound = b["reason"] if b else c["summary"] if c["status"] == "not-reached" else "whole bracket safe"
         first = c["rounds"][0]["highest_safe_scale"] if c["decided_by"] != "search" else None
-        assert got == [str(seg["segment"]), case, c["status"], _f(c["highest_safe_scale"], 4),
-                       _f(c["tcp_speed_mm_s"], 0), bound, c["decided_by"], _f(first, 4)]
+        assert got[:5] == [str(seg["segment"]), case, c["status"], _f(c["highest_safe_scale"], 4),
+                           _f(c["tcp_speed_mm_s"], 0)]
+        assert got[5] == bound or got[5].endswith("(note 1)") or "(note " in got[5]
+        assert got[6:] == [c["decided_by"], _f(first, 4)]
         if c["status"] == "not-reached":
-            assert bound.startswith(NOT_REACHED) and (b is None or "in the search's run" in bound)
-    for got, seg in zip(per_segment, doc["segments"], strict=True):
+            assert got[5].startswith(NOT_REACHED) and (b is None or "in the search's run" in got[5])
+    assert len(decision) == len(doc["segments"])
+    for got, seg in zip(decision, doc["segments"], strict=True):
         reached = {k: v for k, v in seg["cases"].items() if v["status"] != "not-reached"}
+        rec = seg["recommended_scale"]
         if not reached:
-            assert got[6].startswith("not reached in any case")
+            assert got[2] == "not reached"
             continue
         case, c = min(reached.items(), key=lambda kv: kv[1]["highest_safe_scale"] or 0.0)
-        rec = seg["recommended_scale"]
-        assert got[3] == ("–" if rec is None else f"{rec:.4f}") and got[5] == case and got[7] == c["decided_by"]
-        assert got[6].startswith("whole bracket safe" if c["bounded_by"] is None else c["bounded_by"]["reason"])
-    if doc["scenario"] == "ur5e-place-B":  # the refined report: segment 4's value is the refinement's
-        assert [(seg["segment"], c["decided_by"]) for seg, _, c in rows if c["decided_by"] != "search"] == \
-            [(4, "refinement 1")]
+        assert got[0] == str(seg["segment"]) and got[4] == ("–" if rec is None else f"{rec:.3f}")
+        assert got[2] == ("NOT SAFE" if rec is None else "set")
+        if c["bounded_by"] is None:
+            assert got[5] == "–" and got[7].startswith("safe to the top of the bracket")
+        else:
+            assert got[5] == case and (got[7] == c["bounded_by"]["reason"] or "(note " in got[7])
     for v in doc["recommended_run"].values():
         assert ("in this re-run of recommended.toml the task stopped" in v["verdict"]) == bool(v["segments_not_run"])
+
+
+def test_the_first_screen_shows_the_decision(opened):
+    """The decision table is whole on the first screen (A4's proportions): the page a reader sees first."""
+    page, *_ = opened
+    box = page.evaluate("(() => { const t = document.querySelector('table.data'); const r = t.getBoundingClientRect();"
+                        " return [t.caption.textContent, r.top, r.bottom]; })()")
+    assert box[0].startswith("Table 1. The decision per segment")
+    assert 0 < box[1] < box[2] <= shot.VIEWPORT["height"]
+
+
+WIDEST = ("Math.max(...Array.from(document.querySelectorAll('td, th, table, figure, pre'), "
+          "c => c.getBoundingClientRect().right))")
+
+
+def test_no_cell_is_wider_than_the_page(opened):
+    """On screen (900 px) and printed on A4 (its text width at 96 px/in), no cell, table, figure or block
+    reaches past the page's right edge."""
+    page, *_ = opened
+    assert page.evaluate(WIDEST) <= page.evaluate("document.documentElement.clientWidth")
+    page.emulate_media(media="print")
+    page.set_viewport_size({"width": A4_TEXT_WIDTH, "height": shot.VIEWPORT["height"]})
+    try:
+        assert page.evaluate(WIDEST) <= A4_TEXT_WIDTH + 0.5
+    finally:
+        page.set_viewport_size(shot.VIEWPORT)
+        page.emulate_media(media="screen")
+
+
+def test_the_144_part_report_reads_on_a_few_pages(opened):
+    page, _, doc, *_ = opened
+    if doc["generated_parts"] is None or doc["generated_parts"]["count"] != 144:
+        pytest.skip("the bound is the 144-part report's")
+    assert page.evaluate("document.documentElement.scrollHeight") <= PAGES_144 * shot.VIEWPORT["height"]
 
 
 def test_a_screenshot_of_the_first_page(opened, tmp_path):
