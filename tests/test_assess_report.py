@@ -112,7 +112,7 @@ def test_the_decision_per_segment():
     assert rows[0][3:7] == (350.0, 0.6, "A", "wall (hand, clamped)")
     assert rows[0][7].startswith("wall (hand, clamped), episode 0: force transient at 1.02")
     # Not exercised: no speed to set, no bounding case, the scenario's speed said with its condition.
-    assert rows[1][3:7] == (None, None, None, None) and "no run of any case touched a body part" in rows[1][7]
+    assert rows[1][3:7] == (None, None, None, None) and rows[1][7].startswith("untested: the scenario's 250 mm/s only")
     assert rows[2][3:6] == (None, None, "B") and rows[2][6] == "none: an invalid run"
 
 

@@ -42,6 +42,7 @@ pre { background: #f4f4f4; border: 1px solid #ccc; padding: .5em .7em; white-spa
 @page { size: A4; margin: 16mm 14mm 18mm; }
 @media print {
   body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; }
+  th, td { padding: .1em .3em; }
   section.page-break { break-before: page; page-break-before: always; }
   h1, h2, h3, h4, caption, .pre-caption { break-after: avoid; page-break-after: avoid; }
   thead { display: table-header-group; }

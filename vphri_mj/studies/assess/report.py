@@ -53,9 +53,9 @@ def _runs(a: Assessment, case: str, part: str | None) -> tuple[int, int]:
 
 
 #: The four criteria of a region's table: (header, the episode's peak key, which phase it is measured in, unit).
-PHASES = (("force transient [N]", "transient_peak_N", None), ("force quasi-static [N]", "peak_force_N", "quasi-static"),
-          ("pressure transient [N/cm²]", "transient_peak_pressure_N_per_cm2", None),
-          ("pressure quasi-static [N/cm²]", "peak_pressure_N_per_cm2", "quasi-static"))
+PHASES = (("F trans. [N]", "transient_peak_N", None), ("F q.-s. [N]", "peak_force_N", "quasi-static"),
+          ("p trans. [N/cm²]", "transient_peak_pressure_N_per_cm2", None),
+          ("p q.-s. [N/cm²]", "peak_pressure_N_per_cm2", "quasi-static"))
 
 
 def _episodes(final, w: WorstEpisode) -> list[dict]:
@@ -127,12 +127,12 @@ def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tu
     return {k: tuple(v) for k, v in out.items()}
 
 
-REGION_HEADER = ("mount", "case", *(h for h, *_ in PHASES), "margin [-]", "finding: governing criterion (where)",
-                 "runs valid / invalid")
+REGION_HEADER = ("mount", "case", *(h for h, *_ in PHASES), "margin [-]", "finding (where)", "runs ok / invalid")
 
 
-CAPTION = ("each criterion's worst simulated value / its limit at the recommended speeds, the margin to the governing "
-           "limit (1 - worst / limit) and the finding, and the runs")
+CAPTION = ("each criterion's worst simulated value / its limit at the recommended speeds (F: force, p: pressure; "
+           "trans.: transient, q.-s.: quasi-static), the margin to the governing limit (1 - worst / limit), the "
+           "finding (within or OVER, the governing criterion, where), and the valid and invalid runs")
 
 
 def region_tables(a: Assessment, notes: Notes) -> tuple[Table, ...]:
@@ -177,7 +177,22 @@ def refinement_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
             return "still no safe speed"
         return f"{'lowered' if r.now != r.was else 'kept'}: {r.was if r.was is None else f'{r.was:.4f}'} -> " \
                f"{r.now if r.now is None else f'{r.now:.4f}'}"
-    return tuple((r.round, r.case, r.segment, notes.fold(r.search.said), change(r)) for r in a.refinements)
+    return tuple((r.round, r.case, r.segment, notes.fold(r.search.said), change(r)) for r in a.refinements
+                 if not (r.was is None and r.now is None))
+
+
+def still_none(a: Assessment) -> Paragraph | None:
+    """The refinements that found no safe speed where the search found none either, in one sentence per case."""
+    by_case: dict[str, dict[int, list[int]]] = {}
+    for r in a.refinements:
+        if r.was is None and r.now is None:
+            by_case.setdefault(r.case, {}).setdefault(r.segment, []).append(r.round)
+    if not by_case:
+        return None
+    said = "; ".join(f"case {c}: " + ", ".join(f"segment {k} (round{'s' if len(v) > 1 else ''} "
+                                               f"{', '.join(map(str, v))})" for k, v in segs.items())
+                     for c, segs in by_case.items())
+    return Paragraph(f"Refinements that found no safe speed where the search found none either: {said}.")
 
 
 def _index(final, w: WorstEpisode) -> int | None:
@@ -245,6 +260,8 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
     ))
     scenario_ct, recommended_ct = a.cycle_time_s
     refined = refinement_rows(a, notes)
+    unsafe = recommended_ct is None or any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
+    none = "none: a segment has no safe speed (recommended.toml: NOT SAFE)"
     speeds = Section("Speeds per segment and case", (
         Paragraph(f"Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits, "
                   f"searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
@@ -262,12 +279,11 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                   "the value"), refined,
                  caption="The refinements: a segment searched again where the recommendation's re-run was not safe"),)
           if refined else ()),
+        *((p,) if (p := still_none(a)) else ()),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
-                   ("cycle time at the recommended speeds [s]",
-                    recommended_ct if not any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
-                    else "none: a segment has no safe speed (recommended.toml: NOT SAFE)"),
+                   ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),
                    ("cycle time change, recommended - scenario [s] (negative: faster)",
-                    recommended_ct - scenario_ct)), caption="Cycle time"),
+                    recommended_ct - scenario_ct if not unsafe else none)), caption="Cycle time"),
     ), page_break=True)
     forces = Section("The worst episodes", tuple(figures))
     reproduce = Section("Reproduce", (Preformatted(shlex.join(command), caption="The command that wrote this "

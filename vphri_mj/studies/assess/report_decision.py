@@ -102,13 +102,12 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
         cs = bounding(a, seg)
         if seg.index in idle:
             rows.append((seg.index, move, "not exercised", None, None, None, None,
-                         f"no run of any case touched a body part in it; keep the scenario's "
-                         f"{seg.scenario_tcp_speed_mm_s:.0f} mm/s (scale {seg.scenario_scale:g}) only with a body "
-                         "part assessed there"))
+                         f"untested: the scenario's {seg.scenario_tcp_speed_mm_s:.0f} mm/s only with a body part "
+                         "assessed there"))
             continue
         if cs is None:
             rows.append((seg.index, move, "not reached", None, None, None, None,
-                         "the task stops before it in every case; the scenario's speed kept, unassessed"))
+                         "the task stops before it in every case: unassessed"))
             continue
         b = cs.decided.search.result.bound
         detail = {} if b is None else (b.outcome.detail or {})
@@ -121,8 +120,8 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
     return tuple(rows)
 
 
-DECISION_HEADER = ("segment", "move", "decision", "speed to set: peak TCP [mm/s]", "scale [-]", "bounding case",
-                   "bounding body part", "bounded by")
+DECISION_HEADER = ("segment", "move", "decision", "speed to set [mm/s]", "scale [-]", "case", "body part",
+                   "bounded by")
 
 
 def trapped(final: FinalRun) -> list[str]:
@@ -180,7 +179,7 @@ def decision_section(a: Assessment, notes: Notes) -> Section:
                     "recommended.toml keeps the scenario's speed there and must not be used as it is.")
     if idle:
         said.append(f"Not exercised: segments {', '.join(map(str, idle))}: no run of any case touched a body part in "
-                    "them, so nothing was tested there: they are not assessed and have no recommended speed.")
+                    "them: not tested, no recommended speed.")
     if held:
         said.append(f"Trapped: in case {', '.join(held)} a body part is still clamped at the end of the re-run "
                     "(Table 2): a finding, not within the limits.")
@@ -188,14 +187,15 @@ def decision_section(a: Assessment, notes: Notes) -> Section:
         said.append("Every segment has a recommended speed and the re-run of recommended.toml is safe in every "
                     "case." if a.safe else "The re-run of recommended.toml is not safe in every case (Table 2).")
     blocks = [
-        Paragraph("Set each segment's speed to the value of Table 1 (recommended.toml holds them): the highest speed "
-                  "at which every valid run of every body part and case stayed within its ISO/TS 15066 limits, "
-                  "the lowest over the cases (set); NOT SAFE: no safe speed in the bracket; not exercised: no run "
-                  "touched a body part in the segment; not reached: the task stops before it. " + " ".join(said)),
-        Table(DECISION_HEADER, rows, caption="The decision per segment: the speed to set (the peak TCP speed of the "
-                                             "desired motion and its fraction of the rated joint limits), the case "
-                                             "and body part that bound it, and why",
-              formats={"speed to set: peak TCP [mm/s]": fixed(0), "scale [-]": fixed(3)}),
+        Paragraph("Set each segment's speed to Table 1's (recommended.toml holds them). " + " ".join(said)),
+        Table(DECISION_HEADER, rows, caption="The decision per segment. set: the highest speed at which every valid "
+                                             "run of every body part and case stayed within its ISO/TS 15066 limits, "
+                                             "the lowest over the cases, as the peak TCP speed of the desired motion "
+                                             "and its scale (the fraction of the rated joint limits), with the case "
+                                             "and body part that bound it; NOT SAFE: no safe speed in the bracket; "
+                                             "not exercised: no run touched a body part in it; not reached: the task "
+                                             "stops before it",
+              formats={"speed to set [mm/s]": fixed(0), "scale [-]": fixed(3)}),
         Table(("case", "finding", "the re-run of recommended.toml", "segments not run"), reruns,
               caption="recommended.toml run once more in every case"),
     ]
