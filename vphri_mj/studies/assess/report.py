@@ -72,10 +72,11 @@ def _cell(worst: float | None, limit: float) -> str:
 
 
 def _held(final) -> set[str]:
-    """The body parts (their names in the assessment) still clamped at the end of the case's re-run."""
+    """The body parts (their names in the assessment) still clamped at the end of the case's re-run (valid runs:
+    an invalid run is no verdict)."""
     out = set()
     for key, run in final.runs.items():
-        for p in run.parts:
+        for p in run.parts if run.valid else ():
             if getattr(p, "released", None) is False:
                 out.add(p.name if len(final.runs) == 1 else key)
     return out
@@ -118,9 +119,10 @@ def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tu
                 margin, finding = None, "not touched (untested)"
             else:
                 margin, finding = None, "no valid run"
-            if trapped:
-                finding = (f"TRAPPED: {', '.join(trapped[:2])}{' and more' if len(trapped) > 2 else ''} still "
-                           "clamped at the end; " + finding)
+            if trapped and generated:
+                finding = f"TRAPPED in {len(trapped)} of {len(ws)} runs (still clamped at the end); {finding}"
+            elif trapped:
+                finding = f"TRAPPED: {', '.join(trapped)} still clamped at the end; {finding}"
             valid_runs, invalid_runs = runs
             out.setdefault(region, []).append((mount, case, *cells, margin, finding,
                                                f"{valid_runs}\u00a0/\u00a0{invalid_runs}"))

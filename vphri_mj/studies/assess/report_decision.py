@@ -130,7 +130,7 @@ def trapped(final: FinalRun) -> list[str]:
     series gives the force at the end where it is that part's)."""
     out = []
     for run in final.runs.values():
-        for p in run.parts:
+        for p in run.parts if run.valid else ():  # an invalid run is no verdict
             if getattr(p, "released", None) is not False:
                 continue
             last = p.episodes[-1].summary if p.episodes else {}
