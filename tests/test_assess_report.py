@@ -128,8 +128,13 @@ def test_an_untested_segment_is_listed_not_recommended():
 
 def test_a_part_clamped_at_the_end_is_trapped_not_within():
     a = synthetic()
-    assert trapped(a.finals["A"]) == ["wall (hand, clamped): still clamped at the end at 10.1 N (clamped from "
-                                      "5.46 s to the end, 8.99 s)"]
+    assert trapped(a.finals["A"]) == ["wall (hand, clamped): still clamped at the end, quasi-static peak 10.1 N, "
+                                      "from 5.46 s to the end (8.99 s)"]
+    # With the worst episode's series (the part's own), the force at the run's end.
+    t = np.linspace(5.0, 9.0, 5)
+    held = dataclasses.replace(a.finals["A"], series=AS.Series(t, np.array([0, 0, 9.0, 9.5, 10.0]), 0 * t))
+    assert trapped(held) == ["wall (hand, clamped): still clamped at the end at 10.0 N, from 5.46 s to the end "
+                             "(8.99 s)"]
     assert trapped(a.finals["B"]) == []
     (case_a, finding, text, _), (case_b, finding_b, text_b, _) = rerun_rows(a, Notes())
     assert (case_a, finding) == ("A", "trapped (1)") and text.startswith("TRAPPED: wall (hand, clamped)")

@@ -120,7 +120,7 @@ def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tu
             else:
                 margin, finding = None, "no valid run"
             if trapped and generated:
-                finding = f"TRAPPED in {len(trapped)} of {len(ws)} runs (still clamped at the end); {finding}"
+                finding = f"TRAPPED in {len(trapped)} of {len(ws)} runs (in contact at the end); {finding}"
             elif trapped:
                 finding = f"TRAPPED: {', '.join(trapped)} still clamped at the end; {finding}"
             valid_runs, invalid_runs = runs

@@ -125,25 +125,26 @@ DECISION_HEADER = ("segment", "move", "decision", "speed to set [mm/s]", "scale 
 
 
 def trapped(final: FinalRun) -> list[str]:
-    """The body parts of a case's re-run still clamped at its end, each in words with when it was clamped and at
-    what force (the run's last episode of the part: its start, end and quasi-static peak; the worst episode's
-    series gives the force at the end where it is that part's)."""
+    """The body parts of a case's re-run still in contact at its end (valid runs), each in words: clamped (a
+    clamped part) or in contact (a free one), since when, and at what force where it is known (the force at the
+    end where the worst episode's series is that part's, else the quasi-static peak of its last episode)."""
     out = []
     for run in final.runs.values():
         for p in run.parts if run.valid else ():  # an invalid run is no verdict
             if getattr(p, "released", None) is not False:
                 continue
             last = p.episodes[-1].summary if p.episodes else {}
-            force = None
-            w, s = final.worst, final.series
-            if s is not None and w is not None and w.run_part == p.name and len(s.force_N):
-                force = float(s.force_N[-1])
-            if force is None:
-                force = last.get("peak_force_N")
             who = p.name if len(final.runs) == 1 else run.key.rsplit(":", 1)[-1]
-            at = f" at {force:.1f} N" if force is not None else ""
-            since = f" (clamped from {last['start_s']:.2f} s to the end, {last['end_s']:.2f} s)" if last else ""
-            out.append(f"{who} ({p.body_region}, {p.mount}): still clamped at the end{at}{since}")
+            w, s = final.worst, final.series
+            if s is not None and w is not None and w.body_part == who and len(s.force_N):
+                at = f" at {float(s.force_N[-1]):.1f} N"
+            elif last.get("kind") == "quasi-static" and last.get("peak_force_N"):
+                at = f", quasi-static peak {last['peak_force_N']:.1f} N"
+            else:
+                at = ""
+            held = "still clamped" if p.mount == "clamped" else "still in contact"
+            since = f", from {last['start_s']:.2f} s to the end ({last['end_s']:.2f} s)" if last else ""
+            out.append(f"{who} ({p.body_region}, {p.mount}): {held} at the end{at}{since}")
     return out
 
 
@@ -155,7 +156,8 @@ def rerun_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
         held = trapped(f)
         verdict = f.verdict.verdict
         if held:
-            shown = "; ".join(held[:3]) + (f"; and {len(held) - 3} more" if len(held) > 3 else "")
+            shown = (f"{len(held)} of {len(f.runs)} body parts still clamped or in contact at the end (first: "
+                     f"{held[0]})" if len(f.runs) > 1 else "; ".join(held))  # generated parts: one run each
             rest = "" if f.verdict.safe else f"; {notes.fold(verdict)}"
             text = f"TRAPPED: {shown}{rest}"
             finding = f"trapped ({len(held)})"
