@@ -116,7 +116,8 @@ def test_the_speed_tables_give_the_decided_values(opened):
     assert len(per_case) == len(rows)
     for got, (seg, case, c) in zip(per_case, rows, strict=True):
         b = c["bounded_by"]
-        bound = b["reason"] if b else c["summary"] if c["status"] == "not-reached" else "whole bracket safe"
+        bound = (b["reason"] if b else c["summary"] if c["status"] in ("not-reached", "not-exercised") else
+                 "whole bracket safe")
         first = c["rounds"][0]["highest_safe_scale"] if c["decided_by"] != "search" else None
         assert got[:5] == [str(seg["segment"]), case, c["status"], _f(c["highest_safe_scale"], 4),
                            _f(c["tcp_speed_mm_s"], 0)]
@@ -126,7 +127,10 @@ def test_the_speed_tables_give_the_decided_values(opened):
             assert got[5].startswith(NOT_REACHED) and (b is None or "in the search's run" in got[5])
     assert len(decision) == len(doc["segments"])
     for got, seg in zip(decision, doc["segments"], strict=True):
-        reached = {k: v for k, v in seg["cases"].items() if v["status"] != "not-reached"}
+        if seg.get("status") == "not-exercised":  # no run of any case touched a body part in it: no speed
+            assert got[2:5] == ["not exercised", "–", "–"]
+            continue
+        reached = {k: v for k, v in seg["cases"].items() if v["status"] not in ("not-reached", "not-exercised")}
         rec = seg["recommended_scale"]
         if not reached:
             assert got[2] == "not reached"
