@@ -192,9 +192,15 @@ def flange_figure(cfg, parts: tuple[tuple[str, tuple, tuple, tuple, str], ...]):
             for label, pos, *_ in parts:
                 ax.annotate(label, (1e3 * pos[i], 1e3 * pos[j]), fontsize=6, color="#7f0000",
                             xytext=(4, -8), textcoords="offset points")
+        span = float(np.ptp(xyz[:, [i, j]], axis=0).max()) or 1.0
         for k, (start, dur) in enumerate(zip(seg.starts, seg.durations, strict=True)):
-            mid = int(np.clip(np.searchsorted(times, start + dur / 2), 0, len(times) - 1))
-            ax.annotate(str(k), (xyz[mid, i], xyz[mid, j]), fontsize=7, ha="center", va="center", color="white",
+            a, mid, b = (int(np.clip(np.searchsorted(times, x), 0, len(times) - 1))
+                         for x in (start, start + dur / 2, start + dur))
+            # A segment seen end-on in this view (a move straight down from above): its number beside the path,
+            # left for even segments and right for odd, so a move down and the move back up both show.
+            still = float(np.hypot(*(xyz[b, [i, j]] - xyz[a, [i, j]]))) < 0.03 * span
+            ax.annotate(str(k), (xyz[mid, i], xyz[mid, j]), xytext=((12 if k % 2 else -12) if still else 0, 0),
+                        textcoords="offset points", fontsize=7, ha="center", va="center", color="white",
                         bbox={"boxstyle": "circle,pad=0.2", "fc": "#1f4e79", "ec": "none"})
         ends = [int(np.clip(np.searchsorted(times, s), 0, len(times) - 1)) for s in seg.starts]
         ax.plot(xyz[ends, i], xyz[ends, j], "o", ms=3, color="k", label="segment start")
