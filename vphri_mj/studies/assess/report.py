@@ -236,7 +236,7 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                   + (f" One table per region: {CAPTION}, over every position along the task and every generated "
                      "part of the region and mount." if gen else "")),
         *region_tables(a, notes),
-    ), page_break=True)
+    ))
     figures = []
     for case, final in a.finals.items():
         w = final.worst
@@ -286,7 +286,7 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                    ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),
                    ("cycle time change, recommended - scenario [s] (negative: faster)",
                     recommended_ct - scenario_ct if not unsafe else none)), caption="Cycle time"),
-    ), page_break=True)
+    ))
     forces = Section("The worst episodes", tuple(figures))
     reproduce = Section("Reproduce", (Preformatted(shlex.join(command), caption="The command that wrote this "
                                                                                 "report"),))

@@ -41,7 +41,7 @@ class Notes:
 
     def section(self) -> Section:
         blocks = tuple(Preformatted(t, caption=f"Note {k}") for t, k in self.texts.items())
-        return Section("Appendix: the folded texts", blocks or (Paragraph("No text was folded."),), page_break=True)
+        return Section("Appendix: the folded texts", blocks or (Paragraph("No text was folded."),))
 
 
 def head(text: str, limit: int = FOLD_AT - 20) -> str:
