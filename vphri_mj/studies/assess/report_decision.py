@@ -22,6 +22,9 @@ from .assessment import Assessment, FinalRun
 #: A text longer than this [characters] is folded out of a table cell into the appendix (a cell of the report's
 #: widest table is about 25 characters wide at A4: 140 is six lines, the longest a row may take).
 FOLD_AT = 140
+#: A warning is folded only past this [characters]: its table is two columns wide, a warning of the engine (the
+#: timestep's check: about 170 characters) reads whole in three lines.
+WARNING_AT = 400
 #: The status a segment no run touched a body part in has (the assessment's, when it gives one).
 NOT_EXERCISED = "not-exercised"
 
@@ -32,9 +35,10 @@ class Notes:
     def __init__(self) -> None:
         self.texts: dict[str, int] = {}
 
-    def fold(self, text: str | None) -> str | None:
-        """`text` if short enough for a cell (FOLD_AT), else its head and "(note k)", the full text kept as note k."""
-        if text is None or len(text) <= FOLD_AT:
+    def fold(self, text: str | None, at: int = FOLD_AT) -> str | None:
+        """`text` if short enough for a cell (`at` characters), else its head and "(note k)", the full text kept as
+        note k."""
+        if text is None or len(text) <= at:
             return text
         k = self.texts.setdefault(text, len(self.texts) + 1)
         return f"{head(text)} ... (note {k})"
@@ -203,7 +207,7 @@ def decision_section(a: Assessment, notes: Notes) -> Section:
     ]
     found = warnings(a)
     if found:
-        blocks.append(Table(("warning", "runs"), tuple((notes.fold(m), n) for m, n in found),
+        blocks.append(Table(("warning", "runs"), tuple((notes.fold(m, WARNING_AT), n) for m, n in found),
                             caption="Every warning a run of the assessment gave, once, with the number of runs "
                                     "that gave it"))
     return Section("Decision", tuple(blocks))
