@@ -99,6 +99,8 @@ class PartRecord:
     mount: str | None
     within_limits: bool | None
     episodes: tuple[EpisodeRecord, ...]
+    #: False where the part is still in contact at the run's end (the summary's ``released``: a trapped part).
+    released: bool | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,7 +158,8 @@ class RunRecord:
     @classmethod
     def from_dict(cls, d: dict) -> RunRecord:
         parts = tuple(PartRecord(p["name"], p["body_region"], p["mount"], p["within_limits"],
-                                 tuple(EpisodeRecord(**ep) for ep in p["episodes"])) for p in d["parts"])
+                                 tuple(EpisodeRecord(**ep) for ep in p["episodes"]), p.get("released"))
+                      for p in d["parts"])
         return cls(d["key"], d["valid"], tuple(d["reasons"]), parts, d["t_interp_end_s"], d.get("within_limits"),
                    d.get("verdict"), tuple(d.get("reason_times_interp_s") or ()), tuple(d.get("warnings") or ()))
 
@@ -269,7 +272,8 @@ def record_of(key: str, r, warned: tuple[str, ...] = ()) -> RunRecord:
         for j, ep in enumerate(p.get("episodes") or ()):
             k = min(int(np.searchsorted(t, ep["start_s"] - TIME_EPS)), len(t) - 1)
             eps.append(EpisodeRecord.of(j, ep, t_interp[k]))
-        parts.append(PartRecord(p["name"], p.get("body_region"), p.get("mount"), p.get("within_limits"), tuple(eps)))
+        parts.append(PartRecord(p["name"], p.get("body_region"), p.get("mount"), p.get("within_limits"), tuple(eps),
+                                p.get("released")))
     reasons = tuple(s.get("invalid_reasons") or ())
     times = tuple(s.get("invalid_reason_times_s") or ())
     times = times if len(times) == len(reasons) else (None,) * len(reasons)
