@@ -381,13 +381,19 @@ def test_ur5e_pick_place_segments_no_part_comes_near_are_not_exercised(ur5e_asse
     toml = (out / "recommended.toml").read_text()
     assert "# Segment 3: NOT ASSESSED, the scenario's own scale 0.5 kept: not tested by any body part" in toml
     md = (out / "report.md").read_text()
-    untested = [line for line in md.split("## Recommended speed per segment")[1].split("## Risk map")[0].splitlines()
-                if line.startswith(("| 3 |", "| 6 |"))]
-    assert len(untested) == 2 + 2 * 3  # Table 2's row and Table 3's three (one per case) of each
-    assert all(any(w in line for w in ("not-exercised", "not exercised:", "not-reached")) for line in untested)
-    assert sum("not exercised: no run of any case touched a body part in it" in line for line in untested) == 2
-    assert not any("whole bracket safe" in line or "no contact in the segment" in line for line in untested)
-    assert "Not exercised (not assessed, the scenario's speed kept): segments 0, 1, 2, 3, 6" in md
+
+    def rows_of(start: str, end: str) -> list[str]:
+        return [line for line in md.split(start)[1].split(end)[0].splitlines() if line.startswith(("| 3 |", "| 6 |"))]
+
+    decision = rows_of("## Decision", "## What was assessed")  # Table 1: a row a segment, no speed where untested
+    assert len(decision) == 2 and all("| not exercised | – | – |" in line for line in decision)
+    per_case = rows_of("## Speeds per segment and case", "## Risk map")  # one row per case of each
+    assert len(per_case) == 2 * 3
+    assert all(any(w in line for w in ("not-exercised", "not-reached")) for line in per_case)
+    assert sum("not exercised: no body part touched in the segment" in line for line in per_case) >= 2 * 2
+    assert not any("whole bracket safe" in line or "no contact in the segment" in line
+                   for line in decision + per_case)
+    assert "Not exercised: segments 0, 1, 2, 3, 6: no run of any case touched a body part in them" in md
     ((message, count),) = [w for w in a.warnings if "stability number" in w[0]]
     # every distinct run of the two cases with a rotor PD (B, B-physical) warns once, their re-runs included
     keys = {e["run"] for seg in doc["segments"] for c, entry in seg["cases"].items() if c != "A"
