@@ -263,7 +263,8 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
     scenario_ct, recommended_ct = a.cycle_time_s
     refined = refinement_rows(a, notes)
     unsafe = recommended_ct is None or any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
-    none = "none: a segment has no safe speed (recommended.toml: NOT SAFE)"
+    none = (f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)" if a.not_safe else
+            "none: a segment has no safe speed (recommended.toml: NOT SAFE)")
     speeds = Section("Speeds per segment and case", (
         Paragraph(f"Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits, "
                   f"searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
