@@ -139,7 +139,7 @@ def test_a_part_clamped_at_the_end_is_trapped_not_within():
     (case_a, finding, text, _), (case_b, finding_b, text_b, _) = rerun_rows(a, Notes())
     assert (case_a, finding) == ("A", "trapped (1)") and text.startswith("TRAPPED: wall (hand, clamped)")
     assert "within" not in text and "safe by construction" not in text
-    assert (case_b, finding_b) == ("B", "safe") and "within its limits" in text_b
+    assert (case_b, finding_b) == ("B", "safe where exercised") and "within its limits" in text_b  # segment 1 untested
     rows = region_rows(a)["hand"]
     assert rows[0][7].startswith("TRAPPED: wall still clamped at the end")
     assert rows[1][7] == "within: force transient (wall)"
@@ -181,3 +181,21 @@ def test_the_worst_episode_figure_names_it_and_draws_both_limits():
         assert any(x.startswith(f"quasi-static limit ({quasi}") for x in limits)
         lines = sorted(float(line.get_ydata()[0]) for line in ax.get_lines() if list(line.get_xdata()) == [0, 1])
         assert lines == sorted({280.0: [140.0, 280.0], 380.0: [190.0, 380.0]}[float(transient.split()[0])])
+
+
+def test_safe_to_the_top_names_the_cases_that_tested_it_never_every_case():
+    """A segment safe to the top of the bracket in case A, where case B touched no body part in it, is safe in A:
+    the row names A and says B was not exercised (not "in every case")."""
+    touched = Evaluation(1.0, Outcome(Verdict.SAFE, "wall (hand, clamped), episode 0 within its limits", 0.5,
+                                      {"body_part": "wall", "run": "A:1", "valid": True, "touched": True}))
+    idle = Evaluation(1.0, Outcome(Verdict.SAFE, "no contact in the segment", 0.0,
+                                   {"run": "B:1", "valid": True, "touched": False}))
+    seg = AS.Segment(0, 0.5, 300.0, 1.0, 600.0, (_cs(_search("A", 0, Status.ALL_SAFE, 1.0, None, (touched,))),
+                                                  _cs(_search("B", 0, Status.ALL_SAFE, 1.0, None, (idle,)))))
+    a = dataclasses.replace(synthetic(), segments=(seg,))
+    ((*_, why),) = decision_rows(a, Notes())
+    assert why.startswith("safe to the top of the bracket, the rated joint limits, in A (")
+    assert why.endswith("; not exercised in B") and "every case" not in why
+    both = dataclasses.replace(seg, cases=(seg.cases[0], dataclasses.replace(seg.cases[0], case="B")))
+    ((*_, why),) = decision_rows(dataclasses.replace(a, segments=(both,)), Notes())
+    assert why == "safe to the top of the bracket, the rated joint limits, in every case"

@@ -97,6 +97,18 @@ def bounding(a: Assessment, seg):
     return min(out, key=lambda cs: cs.decided.search.result.safe_scale or 0.0)
 
 
+def top_of_bracket(seg) -> str:
+    """A segment safe to the top of the bracket, with the cases that say so: "in every case" only where every case
+    exercised it; otherwise the cases that did, and what the others were (not exercised, not reached)."""
+    said = {cs.case: cs.decided.search.status for cs in seg.cases}
+    others = {c: st for c, st in said.items() if st in ("not-reached", NOT_EXERCISED)}
+    if not others:
+        return "safe to the top of the bracket, the rated joint limits, in every case"
+    tested = [c for c in said if c not in others]
+    return (f"safe to the top of the bracket, the rated joint limits, in {', '.join(tested)} (the cases that touched "
+            "a body part in it); " + "; ".join(f"{st.replace('-', ' ')} in {c}" for c, st in others.items()))
+
+
 def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
     """Per segment: number, move, what to set (status), peak TCP [mm/s], scale [-], bounding case, body part and
     why (the bound's reason, folded)."""
@@ -116,8 +128,7 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
         b = cs.decided.search.result.bound
         detail = {} if b is None else (b.outcome.detail or {})
         status = "NOT SAFE" if seg.recommended_scale is None else "set"
-        why = ("safe to the top of the bracket, the rated joint limits, in every case" if b is None else
-               notes.fold(b.outcome.reason))
+        why = top_of_bracket(seg) if b is None else notes.fold(b.outcome.reason)
         rows.append((seg.index, move, status, seg.recommended_tcp_speed_mm_s, seg.recommended_scale,
                      None if b is None else cs.case, _part_of(a, detail) or ("none: an invalid run" if b else None),
                      why))
@@ -167,7 +178,7 @@ def rerun_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
             finding = f"trapped ({len(held)})"
         else:
             text = notes.fold(verdict)
-            finding = "safe" if f.verdict.safe else "NOT SAFE"
+            finding = ("safe where exercised" if not_exercised(a) else "safe") if f.verdict.safe else "NOT SAFE"
         rows.append((case, finding, text, ", ".join(map(str, f.verdict.segments_not_run)) or None))
     return tuple(rows)
 
