@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from vphri_mj.studies.assess import assessment as AS
-from vphri_mj.studies.assess.figures import worst_figure
+from vphri_mj.studies.assess.figures import UNTOUCHED, margin_of, risk_map, worst_figure
 from vphri_mj.studies.assess.records import EpisodeRecord, PartRecord, RunRecord
 from vphri_mj.studies.assess.report import region_rows
 from vphri_mj.studies.assess.report_decision import (
@@ -199,3 +199,20 @@ def test_safe_to_the_top_names_the_cases_that_tested_it_never_every_case():
     both = dataclasses.replace(seg, cases=(seg.cases[0], dataclasses.replace(seg.cases[0], case="B")))
     ((*_, why),) = decision_rows(dataclasses.replace(a, segments=(both,)), Notes())
     assert why == "safe to the top of the bracket, the rated joint limits, in every case"
+
+
+def test_an_untouched_part_has_no_margin_and_is_drawn_untested_not_green():
+    """A valid run that never touched its body part tested nothing: no margin (not 100 %), and the risk map
+    fills its cell with the untested grey, not the colour scale's green."""
+    a = synthetic()
+    hit = a.finals["A"].worst
+    idle = dataclasses.replace(hit, body_part="arm", run_part="arm", body_region="upper arm", position="arm",
+                               within_limits=True, episode=None)
+    assert margin_of(hit) == pytest.approx(1.0 - HAND_EPISODE["ratio"]) and margin_of(idle) is None
+    final = dataclasses.replace(a.finals["A"], worst_episodes=(hit, idle))
+    fig = risk_map(dataclasses.replace(a, finals={"A": final}))
+    from matplotlib.colors import to_rgba
+    fills = [p.get_facecolor() for p in fig.axes[0].patches]
+    assert to_rgba(UNTOUCHED) in fills
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts == [f"{1.0 - HAND_EPISODE['ratio']:.0%}"]  # one margin written: the touched hand's

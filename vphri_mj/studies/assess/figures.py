@@ -24,18 +24,18 @@ from .assessment import Assessment, Series, WorstEpisode
 #: red below 0 (over the limit), green above.
 MARGIN_RANGE = (-1.0, 1.0)
 CMAP = "RdYlGn"
-#: A cell's fills where it has no margin: an invalid run (no verdict), a part that was not run there.
-INVALID, ABSENT = "0.55", "white"
+#: A cell's fills where it has no margin: an invalid run (no verdict), a part that was not run there, a part
+#: whose valid run never touched it (untested: no margin, never green).
+INVALID, ABSENT, UNTOUCHED = "0.55", "white", "0.85"
 
 
 def margin_of(entry: WorstEpisode) -> float | None:
     """A body part's margin at the recommended speeds: 1 - its worst episode's ratio to the governing limit
-    (1 without contact; below 0 for any contact with a free skull or face, whose ratio is iso.forbidden_ratio),
-    None where its run is invalid."""
-    if not entry.valid:
+    (below 0 for any contact with a free skull or face, whose ratio is iso.forbidden_ratio), None where its run
+    is invalid or never touched it (no contact tests nothing: no margin)."""
+    if not entry.valid or entry.episode is None:
         return None
-    ep = entry.episode
-    return 1.0 if ep is None else 1.0 - float(ep["ratio"])
+    return 1.0 - float(entry.episode["ratio"])
 
 
 def risk_map(a: Assessment):
@@ -55,17 +55,20 @@ def risk_map(a: Assessment):
     for ax, case in zip(axes[0], cases, strict=True):
         grid = np.full((len(rows), len(cols)), np.nan)
         invalid = np.zeros_like(grid, bool)
+        untouched = np.zeros_like(grid, bool)
         for e in entries[case]:
             r, k = rows.index((e.body_region, e.mount)), cols.index(e.position)
             m = margin_of(e)
             if m is None:
-                invalid[r, k] = True
+                (invalid if not e.valid else untouched)[r, k] = True
             else:
                 grid[r, k] = max(MARGIN_RANGE[0], m) if math.isnan(grid[r, k]) else min(grid[r, k], m)
         image = ax.imshow(np.ma.masked_invalid(grid), cmap=CMAP, norm=norm, aspect="auto", interpolation="nearest")
         for r, k in zip(*np.nonzero(invalid), strict=True):
             ax.add_patch(_cell(k, r, INVALID))
-        for r, k in zip(*np.nonzero(np.isnan(grid) & ~invalid), strict=True):
+        for r, k in zip(*np.nonzero(np.isnan(grid) & untouched & ~invalid), strict=True):
+            ax.add_patch(_cell(k, r, UNTOUCHED))
+        for r, k in zip(*np.nonzero(np.isnan(grid) & ~invalid & ~untouched), strict=True):
             ax.add_patch(_cell(k, r, ABSENT, edge="0.85"))
         for r, k in zip(*np.nonzero(np.isfinite(grid)), strict=True):
             ax.text(k, r, ("x " if grid[r, k] < 0 else "") + f"{grid[r, k]:.0%}", ha="center", va="center",
@@ -76,9 +79,10 @@ def risk_map(a: Assessment):
         ax.set_xlabel("along the flange path [-]" if a.parts is not None else "body part", fontsize=8)
     fig.colorbar(image, ax=axes, label="margin 1 - worst / limit [-]", shrink=0.8)
     fig.legend(handles=[Patch(color=INVALID, label="invalid run: no verdict"),
+                        Patch(color=UNTOUCHED, label="not touched: untested"),
                         Patch(facecolor=ABSENT, edgecolor="0.6", label="not run"),
                         Patch(color="#d73027", label="x: over its limit (the margin in %)")],
-               loc="outside lower center", ncol=3, fontsize=7, frameon=False)
+               loc="outside lower center", ncol=4, fontsize=7, frameon=False)
     fig.suptitle("risk map at the recommended speeds: every body part's margin to its governing limit", fontsize=9)
     return fig
 
