@@ -14,7 +14,8 @@ dt_max = (-c + sqrt(c^2 + 4 omega^2)) / omega^2, and we report the stability num
 The modes: the virtual spring between rotor and link (omega^2 = K (1/B + 1/I); with joint.damping,
 c = D_s (1/B + 1/I)); the PD on the rotor (case B) or on the link (case A) (omega^2 = Kp / inertia,
 c = Kd / inertia, or with a damped spring the rotor-link system's largest damping rate); the Eq. 13
-wall against the lightest part of the arm that can touch it (omega^2 = Ks / m_eff, c = D / m_eff).
+wall against the lightest part of the arm that can touch it (omega^2 = Ks / m_eff, c = D / m_eff, m_eff the
+smallest over every arm geom's contact points and normals: at an end of its axis segment, segment_ends).
 The estimates are linear and taken at the start configuration.
 """
 
@@ -86,12 +87,13 @@ def modes(scenario, q: np.ndarray | None = None) -> list[dict]:
     if scenario.wall.parts and scenario.wall.arm_geoms.size:
         m_min, where = math.inf, ""
         jacp = np.zeros((3, m.nv))
-        for g in scenario.wall.arm_geoms:
-            mujoco.mj_jac(m, d, jacp, None, d.geom_xpos[g], m.geom_bodyid[g])
-            a = jacp @ np.linalg.solve(full, jacp.T)
-            lam = float(np.max(np.linalg.eigvalsh(a)))
-            if lam > 0 and 1 / lam < m_min:
-                m_min, where = 1 / lam, mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
+        for i, g in enumerate(scenario.wall.arm_geoms):
+            for point in segment_ends(d, g, float(scenario.wall.half_len[i])):
+                mujoco.mj_jac(m, d, jacp, None, point, m.geom_bodyid[g])
+                a = jacp @ np.linalg.solve(full, jacp.T)
+                lam = float(np.max(np.linalg.eigvalsh(a)))
+                if lam > 0 and 1 / lam < m_min:
+                    m_min, where = 1 / lam, mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[g])
         for part in scenario.wall.parts:
             p = part.cfg
             ks, damping = p.ks, p.damping
@@ -104,6 +106,20 @@ def modes(scenario, q: np.ndarray | None = None) -> list[dict]:
             add(f"{name} (Ks = {ks:.4g} N/m, D = {damping:.4g} N s/m) against the lightest contact ({where}, "
                 f"{mass})", math.sqrt(ks / mu), damping / mu)
     return out
+
+
+def segment_ends(data: mujoco.MjData, geom: int, half_len: float) -> list[np.ndarray]:
+    """Where the lightest contact of a round arm geom is: the two ends of its axis segment (a capsule's,
+    half length half_len [m] along its z axis; a sphere's centre). A frictionless contact's normal passes
+    through that segment (sim/contact.contact_normal: MuJoCo's witness direction), so a contact point's
+    speed along its normal is that of its foot on the segment; the point's Jacobian there is affine in the
+    position s along it, and 1/m_eff = n^T J M^-1 J^T n, a convex quadratic in s (and its largest value over
+    n, the largest eigenvalue, convex too), is largest at an end."""
+    centre = data.geom_xpos[geom].copy()
+    if half_len <= 0.0:
+        return [centre]
+    axis = data.geom_xmat[geom].reshape(3, 3)[:, 2]
+    return [centre - half_len * axis, centre + half_len * axis]
 
 
 def damping_rate(b: float, link: float, kd: float, ds: float) -> float:

@@ -156,6 +156,32 @@ def geom_depth(p, i, mp, dp, pg, fromto):
     return p.cover[i, 0] - mj_geomDistance(mp, dp, p.arm_geoms[i], pg, DISTMAX, fromto.ctypes.data)
 
 
+#: A witness direction within this of the nearest face's normal (1 - cos, about 45 urad) is that face's: a
+#: face contact, whose normal is the face's own (exact) vector; MuJoCo's colliders agree with it to round-off.
+FACE_COS = 1e-9
+
+
+@jit(inline=True)
+def contact_normal(arm, surface, center, rot, half, out):
+    """The part's outward contact normal at the arm's deepest point `arm` (into `out`): the direction of MuJoCo's
+    witness points (arm -> the part's `surface` point, mj_geomDistance's fromto), the minimal translation that
+    separates the two convex geoms. On a face it is the face's normal (kept exact, FACE_COS); at an edge or a
+    corner of the box it is not: there the nearest face of the deepest point (box_sdf) can lie at 90 degrees to it
+    (tangent to a round arm geom, a torque F r about the geom's own axis) and change face from step to step. Without
+    a usable witness direction (coincident points), the nearest face's normal."""
+    inside = box_sdf(arm, center, rot, half, out) <= 0.0
+    w0, w1, w2 = surface[0] - arm[0], surface[1] - arm[1], surface[2] - arm[2]
+    length = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if length <= 1e-12:
+        return
+    if not inside:  # the arm's point outside the box (a cover's contact): the normal points from the part to it
+        length = -length
+    w0, w1, w2 = w0 / length, w1 / length, w2 / length
+    if w0 * out[0] + w1 * out[1] + w2 * out[2] >= 1.0 - FACE_COS:
+        return
+    out[0], out[1], out[2] = w0, w1, w2
+
+
 @jit(inline=True)
 def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, normal, jtf, force_norm,
          penetration, n_contacts, contact_body, parts):
@@ -241,7 +267,8 @@ def eq13(p, s, mp, dp, qvel, geom_xpos, geom_xmat, qfrc_applied, force, point, n
         sb = abs(box_sdf(s.best[3:6], s.center, s.rot, half, s.grad))
         for r in range(3):
             s.arm[r] = s.best[3 + r] if sa < sb else s.best[r]
-        box_sdf(s.arm, s.center, s.rot, half, s.pnormal)
+            s.ppoint[r] = s.best[r] if sa < sb else s.best[3 + r]  # scratch: the point on the part's surface
+        contact_normal(s.arm, s.ppoint, s.center, s.rot, half, s.pnormal)
         for r in range(3):
             # midway between the deepest point (of the cover's surface, t below the arm's) and the part's surface
             s.ppoint[r] = s.arm[r] + (0.5 * deepest - p.cover[best_geom, 0]) * s.pnormal[r]
