@@ -240,8 +240,8 @@ def test_an_override_must_name_what_the_robot_has(override, where, closest):
 
 def test_paper_a_edge_is_valid_and_governed_by_pressure():
     """The 0.5 mm x 22 mm edge on the flange: a line contact as wide as the edge (b = R, saturated), so
-    p0 = 2 F / (pi R L) = F / 0.01728 cm^2 (at the run's peak 80.5 N: 466 N/cm^2, over 280); the force
-    itself (80.5 N) is within the abdomen's 220 N."""
+    p0 = 2 F / (pi R L) = F / 0.01728 cm^2 (at the run's peak 53.0 N: 307 N/cm^2, over 280); the force
+    itself (53.0 N) is within the abdomen's 220 N."""
     s = vphri_mj.simulate(vphri_mj.preset("paper-A-edge")).summary()
     assert s["valid"] and s["within_limits"] is False and s["governing_limit"] == "pressure transient"
     part = s["body_parts"][0]
