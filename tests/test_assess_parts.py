@@ -103,14 +103,16 @@ def test_each_search_holds_for_every_part_it_counts(generated):
 
 
 def test_a_free_lower_arm_held_at_its_reach_is_safe_where_it_was_invalid(generated):
-    """Issue 32, item 4: at 0.05 the free lower arm was carried past 0.25 m and its run invalid (part travel), so
-    segment 0 had no safe scale; held at its reach by the end stop it is a clamped part, safe there, and segment 0
-    has a highest safe scale, 0.05 (the hand, clamped, unsafe at 0.2875)."""
+    """At 0.05 the free lower arm was carried past 0.25 m and its run invalid (part travel), so segment 0 had no
+    safe scale; held at its reach by the end stop it is a clamped part, safe there, and segment 0 has a highest
+    safe scale: 0.2875, bounded by the clamped hand at 0.525 (1.02 x its transient limit). Before Eq. 13's force
+    took the contact normal at the box's edges it was 0.05 (the hand, clamped, at 1.34 x at 0.2875; now 0.67 x)."""
     _, _, (out, doc, _) = generated
     c = doc["segments"][0]["cases"]["A"]
     arm = [e for e in c["evaluations"] if e["run"].endswith("lower_arm-transient-0.5")]
     assert arm and all(e["verdict"] == Verdict.SAFE for e in arm)
-    assert c["status"] == "found" and c["highest_safe_scale"] == pytest.approx(0.05)
+    assert c["status"] == "found" and c["highest_safe_scale"] == pytest.approx(0.2875)
+    assert c["bounded_by"]["run"].endswith("hand-clamped-0.5") and c["bounded_by"]["scale"] == pytest.approx(0.525)
 
 
 @pytest.mark.xfail(strict=True, reason="its premise is gone: the free lower arm that made segment 0 none-safe is held "

@@ -197,7 +197,14 @@ def test_several_body_parts_each_with_its_own_record():
     assert [n for n, _ in cfg.body_parts] == ["wall", "forearm"]
     r = vphri_mj.simulate(cfg)
     both = (r["wall_force_norm"] > 0) & (r["forearm_force_norm"] > 0)
-    assert both.sum() > 50  # touched at once for 50 steps or more (measured: 225)
+    assert both.sum() >= 10  # touched at once at the first touch (measured: 14 steps; the free part then recoils)
+    # Both push along the face they make together, the wall's face normal, not along the seam's inner faces
+    # (+-z: before the contact normal was the witness direction, the two halves squeezed the wrist between them).
+    # (measured: within 1.4 mrad of it; the seam's edges tilt it that little where the wrist reaches them)
+    face = r["wall_normal"][np.flatnonzero(both)[0]]
+    assert abs(face[2]) < 0.01
+    for name in ("wall", "forearm"):
+        np.testing.assert_allclose(r[f"{name}_normal"][both], np.broadcast_to(face, (both.sum(), 3)), atol=0.01)
     np.testing.assert_allclose(r["wall_force"] + r["forearm_force"], r["contact_force"], atol=1e-9)
     s = r.summary_record
     hand, arm = part(s, "wall"), part(s, "forearm")

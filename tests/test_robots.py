@@ -364,7 +364,10 @@ def test_a_users_three_joint_arm_runs_case_b_through_the_cli_with_derived_parame
     # 2e-3 rad at 1.0 rad/s (case B's spring deflection under the arm's inertia).
     assert summary["first_contact_time_s"] == pytest.approx(t_hit, abs=3e-3)
     assert summary["peak_contact_force_N"] > 0 and math.isfinite(summary["peak_contact_force_N"])
-    assert summary["detection_time_s"] is not None and summary["detection_time_s"] > summary["first_contact_time_s"]
+    # At the edge the force acts along the contact normal (from the edge to the capsule's axis), so the impact is
+    # the closed form v_n sqrt(Ks m_eff) at the first touch's normal (measured: 121.2 N against 121.7 N; before,
+    # along the nearest face, 560.7 N against a closed form of 36.1 N at that face's 20 mm/s).
+    assert summary["impact_peak_force_N"] == pytest.approx(summary["impact_closed_form_peak_N"], rel=0.02)
 
 
 @pytest.mark.parametrize("case", ["A", "B"])
