@@ -9,6 +9,9 @@ number of geoms that touch). The default force law is the paper's linear spring-
 
     F = Ks x_pen + D v_pen  along the part's outward normal, F >= 0   (Eq. 13),
 
+the normal the contact's (``contact_normal``: MuJoCo's witness direction, a face's normal on a face, the
+direction from the edge to the arm geom's axis at an edge or a corner of the box),
+
 with Ks [N/m] and D [N s/m] literal values and v_pen relative to the part (a transient one moves),
 applied at the contact point through the point Jacobian (tau_ext = J^T F, Eq. 12) as a generalized
 force (qfrc_applied), and on a transient part as -J_H^T F. These contacts never enter MuJoCo's
