@@ -40,18 +40,20 @@ def test_a_foam_cover_s_compression_is_not_depth_into_a_clamped_hand():
 
 @pytest.mark.slow
 def test_past_the_tissue_model_with_the_region_s_spring_is_over_not_no_verdict():
-    """Risk-map run 00850 (ur3-pick-place-B, B-physical, a free lower arm at the transfer, speed scale 0.3): 18.2 mm
-    into the lower arm, past 2 F_T / k = 16 mm; with the region's own spring that is k x > 2 F_T = 640 N. Once "no
-    verdict: penetration", now a valid run, over its limits, the part beyond the tissue model."""
-    cfg = load_scenario("ur3-pick-place-B", {"case": "B-physical", "task.speed_scale": 0.3,
-                                             "wall.pos": [0.298713, -0.111235, 0.3547],
-                                             "wall.euler": [0.0, 0.0, -0.356928], "wall.body_region": "lower_arm",
-                                             "wall.mount": "transient"})
+    """Risk-map run 00839 (ur3-pick-place-B-safety, B-physical, a clamped hand at the transfer, speed scale 0.5):
+    8.2 mm into the hand, past 2 F_T / k = 7.5 mm; with the region's own spring that is k x > 2 F_T = 560 N. Once "no
+    verdict: penetration", now a valid run, over its limits, the part beyond the tissue model. (The run this test
+    first took, 00850 without the safety system, a free lower arm at the same place, went 18.2 mm deep while Eq. 13's
+    force acted along the box face nearest to the deepest point; along the contact normal it stays within 16 mm.)"""
+    cfg = load_scenario("ur3-pick-place-B-safety", {"case": "B-physical", "task.speed_scale": 0.5,
+                                                    "wall.pos": [0.298713, -0.111235, 0.3547],
+                                                    "wall.euler": [0.0, 0.0, -0.356928], "wall.body_region": "hand",
+                                                    "wall.mount": "clamped"})
     s = vphri_mj.simulate(cfg).summary()
     (part,) = s["body_parts"]
     assert validity.beyond_tissue_model(cfg, part)
-    assert part["max_tissue_depth_m"] > validity.depth_limit_m(cfg, part) == pytest.approx(2 * 320.0 / 40e3)
+    assert part["max_tissue_depth_m"] > validity.depth_limit_m(cfg, part) == pytest.approx(2 * 280.0 / 75e3)
     assert s["valid"] and s["within_limits"] is False
-    assert part["peak_contact_force_N"] > 2 * 320.0
+    assert part["peak_contact_force_N"] > 2 * 280.0
     assert part["beyond_tissue_model"] is True
     assert s["verdict"].startswith("OVER the limits, beyond the tissue model: wall: ")
