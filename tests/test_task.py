@@ -151,6 +151,28 @@ def test_flange_path_passes_every_waypoint(ur3):
         motion.flange_path(ur3, n=1)
 
 
+def test_flange_positions_are_mj_kinematics_row_by_row_to_the_bit(ur3):
+    """The compiled flange_positions (sim.speeds.site_positions) against mj_kinematics row by row in Python, bit for
+    bit, on a path with rows held still (taken from the row before), a -0.0 beside a 0.0 (equal, but not to the bit:
+    posed afresh) and a NaN row repeated (equal to the bit: the same pose)."""
+    model = vphri_mj.load_model(ur3.model)
+    qpos_idx = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                         for j in ur3.robot.joints])
+    q = reference(ur3, np.linspace(0.0, ur3.trajectory.t_final, 40))
+    q = np.concatenate([q, np.repeat(q[-1:], 5, axis=0), np.zeros((1, 6)), -np.zeros((1, 6)), np.full((2, 6), np.nan)])
+    data = mujoco.MjData(model)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, ur3.robot.flange_site)
+    expected = np.empty((q.shape[0], 3))
+    for k, row in enumerate(q):
+        data.qpos[qpos_idx] = row
+        mujoco.mj_kinematics(model, data)
+        expected[k] = data.site_xpos[site]
+    got = kinematics.flange_positions(model, qpos_idx, q, ur3.robot.flange_site)
+    assert got.tobytes() == expected.tobytes()
+    with pytest.raises(ValueError, match="no site 'nowhere'"):
+        kinematics.flange_positions(model, qpos_idx, q, "nowhere")
+
+
 def test_the_freeze_stops_the_task_time():
     """After the detection the interpolation time, the task's time, and the desired state stay constant."""
     cfg = vphri_mj.preset("ur3-pick-place-A")

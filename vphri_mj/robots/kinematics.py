@@ -14,6 +14,8 @@ import mujoco
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..sim.mjc import address
+from ..sim.speeds import site_positions
 from .builtin import FLANGE_SITE
 
 
@@ -82,11 +84,12 @@ def flange_positions(model: mujoco.MjModel, qpos_idx: np.ndarray, q: np.ndarray,
     """World positions [m] of the site `site_name` (the flange; the built-in robots'
     attachment_site by default) for each row of joint vectors q (rows, n)."""
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site_name)
+    if site < 0:
+        raise ValueError(f"flange_positions: the model has no site {site_name!r}")
     data = mujoco.MjData(model)
+    idx = np.ascontiguousarray(qpos_idx, dtype=np.int64).reshape(-1)
+    q = np.ascontiguousarray(q, dtype=float).reshape(-1, idx.size)
     out = np.empty((q.shape[0], 3))
-    for k in range(q.shape[0]):
-        data.qpos[qpos_idx] = q[k]
-        mujoco.mj_kinematics(model, data)
-        out[k] = data.site_xpos[site]
+    site_positions(address(model), address(data), data.qpos, idx, data.site_xpos, int(site), q, q.view(np.int64), out)
     return out
 
