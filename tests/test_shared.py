@@ -150,6 +150,9 @@ def test_bench_sweep_times_both_ways_and_finds_the_same_table():
     assert out["shared_steps"] + out["skipped_steps"] == out["full_steps"] and out["skipped_steps"] > 0
     # the loop does all of raw MuJoCo's work and more: a pass's fraction of the raw limit is below 1
     assert 0 < out["full_raw_fraction"] < 1 and 0 < out["shared_raw_fraction"] < 1
+    # and in CPU time, on both sides: the same bound (no waiting for a core in either)
+    assert 0 < out["full_raw_fraction_cpu"] < 1 and 0 < out["shared_raw_fraction_cpu"] < 1
+    assert 0 < out["full_s_cpu"] and 0 < out["shared_s_cpu"]
     # the ceiling: the shared pass simulated every step of a touched run from its first contact on, so its
     # steps are at least those; here the cases' runs at 0.5 and 0.7 are touched
     assert out["touched_runs"] >= 1 and 0 < out["own_steps"] <= out["shared_steps"]

@@ -5,7 +5,10 @@ interleaved group by group, each group's order alternating, so that a change of 
 processes on the cores) weighs on both alike. Reported: each
 pass's wall time, the steps it simulated and skipped, whether the two gave the same table (every
 metric of every run: text and integers exactly, floats within 1e-9 relative), and the fraction of the
-raw-MuJoCo limit: the time raw mj_step takes for the steps a pass simulated over the pass's wall time.
+raw-MuJoCo limit: the time raw mj_step takes for the steps a pass simulated over the pass's wall time. The same
+fraction is also given in CPU time (this process's, on both sides): on a machine shared with other work a pass's
+wall time holds the time the process waited for a core, and the raw replays (a few seconds) and the passes (minutes)
+wait unequally; the CPU-time figure leaves that out of both.
 Raw mj_step is timed per group, right after the group's full runs (the same spell of the machine's load),
 on the group's own model and contacts: sim/baseline.replay (the median of REPEAT) of one of its runs (the
 first that touches its body part, else the first), that run's own recorded joint torques and J^T F, as
@@ -44,28 +47,36 @@ REPEAT = 3
 SEED = 0
 
 
-def _replay_s(cfg, torque: np.ndarray, jtf: np.ndarray) -> float:
-    """The time raw mj_step takes on `cfg`'s model (a fresh one: its initial state) for the forces given [s]."""
+def _clocks() -> tuple[float, float]:
+    """(wall time, this process's CPU time) [s]."""
+    return time.perf_counter(), time.process_time()
+
+
+def _replay_s(cfg, torque: np.ndarray, jtf: np.ndarray) -> tuple[float, float]:
+    """The (wall, CPU) time raw mj_step takes on `cfg`'s model (a fresh one: its initial state) for the forces
+    given [s]."""
     sc = Scenario(cfg)
     p, d = sc.plant, sc.plant.data
-    t0 = time.perf_counter()
+    w0, c0 = _clocks()
     replay(address(p.model), address(d), p.act_idx.astype(np.int64), p.dof_idx.astype(np.int64), d.ctrl,
            d.qfrc_applied, torque, jtf)
-    return time.perf_counter() - t0
+    w1, c1 = _clocks()
+    return w1 - w0, c1 - c0
 
 
-def group_raw_us(unit: list, full_rows: list[dict], repeat: int = REPEAT) -> float:
-    """Raw mj_step on a group's model and contacts [us/step]: the median of `repeat` replays of one of its runs
-    (the first that touches its body part, else the first that does not fail), its own recorded forces; NaN if
-    every run fails."""
+def group_raw_us(unit: list, full_rows: list[dict], repeat: int = REPEAT) -> tuple[float, float]:
+    """Raw mj_step on a group's model and contacts [us/step], in wall and in CPU time: the medians of `repeat`
+    replays of one of its runs (the first that touches its body part, else the first that does not fail), its
+    own recorded forces; NaN if every run fails."""
     order = sorted(range(len(unit)), key=lambda i: full_rows[i].get("contact_step") is None)
     for i in order:
         if full_rows[i].get("status") != "ok":
             continue
         rec = Scenario(unit[i][2]).execute()
         torque, jtf = (np.ascontiguousarray(rec.data[k][:rec.length]) for k in ("joint_torque", "jtf"))
-        return statistics.median(_replay_s(unit[i][2], torque, jtf) for _ in range(repeat)) / torque.shape[0] * 1e6
-    return math.nan
+        times = [_replay_s(unit[i][2], torque, jtf) for _ in range(repeat)]
+        return tuple(statistics.median(t[j] for t in times) / torque.shape[0] * 1e6 for j in (0, 1))
+    return math.nan, math.nan
 
 
 def _same(a, b) -> bool:
@@ -103,31 +114,42 @@ def bench_sweep(sweep: SweepConfig, groups: int | None = None, log=None) -> dict
     full: list[dict] = []
     rows: list[dict] = []
     t_full = t_shared = 0.0
+    cpu = {"full": 0.0, "shared": 0.0}  # each pass's CPU time [s]
     raw_full = raw_shared = 0.0  # what raw mj_step takes for each pass's simulated steps [s]
+    cpu_raw = {"full": 0.0, "shared": 0.0}  # the same in CPU time [s]
     free_steps = 0  # the steps of the groups' free motions (the shared pass simulates them too)
     raws: list[float] = []
+    cpu_raws: list[float] = []
     for i, unit in enumerate(units):  # interleaved, group by group, the order alternating: the machine's load
         unit_full: list[dict] = []  # drifts alike on both
         unit_shared: list[dict] = []
         for what in (("full", "raw", "shared") if i % 2 == 0 else ("shared", "full", "raw")):
-            t0 = time.perf_counter()
+            t0, c0 = _clocks()
             if what == "shared":
                 unit_shared = work_group(unit)
                 t_shared += time.perf_counter() - t0
+                cpu["shared"] += time.process_time() - c0
             elif what == "full":
                 unit_full = [work_noting_warnings(item) for item in unit]
                 t_full += time.perf_counter() - t0
+                cpu["full"] += time.process_time() - c0
             else:  # raw: after the full runs (it replays one of them), within the group's passes
-                raws.append(group_raw_us(unit, unit_full))
+                wall_us, cpu_us = group_raw_us(unit, unit_full)
+                raws.append(wall_us)
+                cpu_raws.append(cpu_us)
         free_steps += (free := _free_steps(unit, unit_shared))
-        raw_full += raws[-1] * 1e-6 * _steps(unit_full)[0]
-        raw_shared += raws[-1] * 1e-6 * (_steps(unit_shared)[0] + free)
+        simulated = {"full": _steps(unit_full)[0], "shared": _steps(unit_shared)[0] + free}
+        raw_full += raws[-1] * 1e-6 * simulated["full"]
+        raw_shared += raws[-1] * 1e-6 * simulated["shared"]
+        for k in cpu_raw:
+            cpu_raw[k] += cpu_raws[-1] * 1e-6 * simulated[k]
         full.extend(unit_full)
         rows.extend(unit_shared)
         if log:
             log(f"group {i + 1}/{len(units)}: full runs {t_full:.1f} s, shared {t_shared:.1f} s so far; raw mj_step "
                 f"{raws[-1]:.2f} us/step; at {raw_full / t_full:.2f} and {raw_shared / t_shared:.2f} of the raw "
-                "limit so far")
+                f"limit so far (in CPU time {cpu_raw['full'] / cpu['full']:.2f} and "
+                f"{cpu_raw['shared'] / cpu['shared']:.2f})")
 
     (full_run, _), (shared_run, skipped) = _steps(full), _steps(rows)
     touched = [r for r in full if r["contact_step"] is not None]
@@ -147,6 +169,11 @@ def bench_sweep(sweep: SweepConfig, groups: int | None = None, log=None) -> dict
         "group_raw_us_per_step": raws,
         "full_raw_fraction": raw_full / t_full,
         "shared_raw_fraction": raw_shared / t_shared,
+        # the same fractions in this process's CPU time: the time it waited for a core (other processes on a
+        # busy machine) is in neither side of them
+        "full_s_cpu": cpu["full"], "shared_s_cpu": cpu["shared"], "group_raw_us_per_step_cpu": cpu_raws,
+        "full_raw_fraction_cpu": cpu_raw["full"] / cpu["full"],
+        "shared_raw_fraction_cpu": cpu_raw["shared"] / cpu["shared"],
         "shared_vs_raw_all_steps": raw_full / t_shared,
         "touched_runs": len(touched), "own_steps": own, "ceiling": full_run / own if own else math.inf,
         "interval_steps": shared.INTERVAL, "sample_steps": shared.SAMPLE,
@@ -169,6 +196,10 @@ def lines(out: dict) -> list[str]:
         f"{out['shared_raw_fraction']:.2f} of the raw-MuJoCo limit for the steps it simulates (its runs' and "
         "free motions') "
         f"({out['shared_vs_raw_all_steps']:.2f} counted over all the full runs' steps)",
+        f"in CPU time (this process's, both sides: not the time it waited for a core): full runs at "
+        f"{out['full_raw_fraction_cpu']:.2f}, shared at {out['shared_raw_fraction_cpu']:.2f} of the raw-MuJoCo limit "
+        f"({out['full_s_cpu']:.1f} s and {out['shared_s_cpu']:.1f} s of CPU against {out['full_s']:.1f} s and "
+        f"{out['shared_s']:.1f} s of wall time)",
         f"the ceiling: {out['touched_runs']} of {out['runs']} runs touch a body part, and from its first contact on "
         f"a run is its own: {out['own_steps']} steps ({out['own_steps'] / max(out['full_steps'], 1):.0%} of the full "
         f"runs'), which no sharing can skip with the same table: at most {out['ceiling']:.2f}x",
