@@ -34,7 +34,6 @@ def site_speeds(mp, dp, qpos, qpos_idx, dof_idx, body, site_xpos, site, q, qd, j
         out[k] = np.sqrt(s)
 
 
-
 @jit
 def site_positions(mp, dp, qpos, qpos_idx, site_xpos, site, q, q_bits, out):
     """out[k] = a site's world position at the joint angles q[k] (MuJoCo's kinematics), row by row. A row equal
