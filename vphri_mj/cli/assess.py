@@ -32,7 +32,13 @@ def _cmd_assess(args) -> int:
             said = f"{rec:.3g} ({seg['recommended_tcp_speed_mm_s']:.0f} mm/s peak TCP)"
         else:
             said = f"none: {seg['note']}"
-        print(f"  segment {seg['segment']}: scenario {seg['scenario_scale']:.3g}, recommended {said}")
+        mv = seg.get("move")  # a program's segment is a move: its v in the program's unit
+        if mv is not None:
+            v = (f"{mv['recommended_v']:.3g} {mv['unit']} ({seg['recommended_tcp_speed_mm_s']:.0f} mm/s peak TCP)"
+                 if rec is not None else f"none: {seg['note']}")
+            print(f"  {mv['name']}: v = {mv['program_v']:g} {mv['unit']}, recommended {v}")
+        else:
+            print(f"  segment {seg['segment']}: scenario {seg['scenario_scale']:.3g}, recommended {said}")
     gen = doc.get("generated_parts")
     if gen:
         print(f"  body parts: none in the scenario, {gen['count']} generated ({len(gen['regions'])} regions x "
@@ -44,8 +50,12 @@ def _cmd_assess(args) -> int:
         print(f"  warning ({w['runs']} runs): {w['message']}", file=sys.stderr)
     for case, v in doc["recommended_run"].items():
         print(f"  recommended.toml, case {case}: {v['verdict']}")
-    print(f"wrote {out}/ (assessment.json, segment_speeds.csv, recommended.toml, run.json, report.html, report.md)")
-    return 0 if all(v["safe"] for v in doc["recommended_run"].values()) else 1
+    script = doc.get("recommended_script_run") or {}
+    for case, v in script.items():
+        print(f"  recommended.script as written, case {case}: {v['verdict']}")
+    print(f"wrote {out}/ (assessment.json, segment_speeds.csv, recommended.toml, "
+          + ("recommended.script, " if script else "") + "run.json, report.html, report.md)")
+    return 0 if all(v["safe"] for v in (*doc["recommended_run"].values(), *script.values())) else 1
 
 
 def add_parser(sub, positive) -> None:

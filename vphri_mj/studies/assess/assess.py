@@ -65,6 +65,7 @@ from .assessment import (
     worst_of,
 )
 from .parts import Part, generated_parts
+from .program import check_moves, is_program, script_runs
 from .reach import check_reach
 from .records import (
     NOT_REACHED,
@@ -111,7 +112,7 @@ class Runner:
         return self.executor.submit(evaluate, item)
 
     def _future(self, cfg, case: str, scales: tuple[float, ...], part: Part | None):
-        key = (case, scales, None if part is None else part.name)
+        key = (case, scales, None if part is None else part.name, getattr(cfg.task, "program", None))
         with self.lock:
             fut = self.futures.get(key)
             if fut is None:
@@ -140,7 +141,7 @@ class Runner:
     def tally(self) -> list[dict]:
         """Per case and generated part: the valid and invalid runs made (each distinct run once)."""
         out: dict[tuple, list[int]] = {}
-        for (case, _, part), fut in list(self.futures.items()):
+        for (case, _, part, _), fut in list(self.futures.items()):
             if self.executor.finished(fut):
                 out.setdefault((case, part), [0, 0])[0 if fut.result()["valid"] else 1] += 1
         return [{"case": c, "body_part": p, "valid": v, "invalid": i} for (c, p), (v, i) in out.items()]
@@ -175,6 +176,7 @@ def check(cfg, cases, lo, hi, tol, parts=None) -> None:
     if hi > 1.0:  # a scale is the fraction of the rated joint speeds and accelerations a segment runs at
         raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} (a segment's speed scale is the fraction of "
                           "the joints' rated speeds and accelerations it runs at; 1 runs them at their ratings)")
+    check_moves(cfg)
     if cfg.body_parts:  # a part no motion can reach would be "no contact", untested, in every segment
         check_reach(cfg)
 
@@ -348,36 +350,41 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
             rec = _lowered(recommended, base)
             finals, more = final_runs(runner, cfg, cases, rec, generated)
             in_process += more
+        tcp_cache: dict[tuple, float] = {}
+
+        def tcp(s: Search) -> float | None:
+            """The peak TCP speed at a search's highest safe scale, the others at the scenario's (a segment's desired
+            motion depends on its own scale alone: rest to rest)."""
+            safe = s.safe_scale
+            if safe is None:
+                return None
+            key = (s.case, s.segment, safe)
+            if key not in tcp_cache:
+                tcp_cache[key] = tcp_peaks_mm_s(at_scales(cfg, s.case, tuple(
+                    safe if j == s.segment else b for j, b in enumerate(base))))[s.segment]
+            return tcp_cache[key]
+
+        recommended_config = at_scales(cfg, cfg.case, rec)
+        base_tcp, rec_tcp = tcp_peaks_mm_s(at_scales(cfg, cfg.case, base)), tcp_peaks_mm_s(recommended_config)
+        segments = tuple(Segment(i, base[i], base_tcp[i], recommended[i],
+                                 rec_tcp[i] if recommended[i] is not None else None,
+                                 tuple(case_segment(s, refined, base, tcp) for s in first if s.segment == i))
+                         for i in range(n))
+        scenario_ct = windows(at_scales(cfg, cfg.case, base))[-1][1]
+        not_safe = any(s.status == "none-safe" for s in segments)  # recommended.toml NOT SAFE: no cycle time to give
+        a = Assessment(
+            config=cfg, cases=tuple(cases), lo=lo, hi=hi, tol=tol, base=base, parts=generated,
+            screening_runs=0 if generated is None else len(generated) * len(cases), segments=segments,
+            refinements=tuple(refinements), finals=finals, recommended_config=recommended_config,
+            cycle_time_s=(scenario_ct, None if not_safe else windows(recommended_config)[-1][1]),
+            runs=runner.count, runs_in_process=in_process,
+            run_counts=None if generated is None else tuple(runner.tally()),
+            wall_time_s=time.perf_counter() - t0, warnings=warnings_of(runner, finals))
+        if is_program(cfg):  # recommended.script, re-run in every case as it is written (program.py)
+            a = script_runs(a, lambda sc: final_runs(runner, sc, a.cases, (1.0,) * n, generated), runner, t0)
         ok = True
     finally:
         if own:
             runner.close(cancel=not ok)
-    tcp_cache: dict[tuple, float] = {}
+    return a
 
-    def tcp(s: Search) -> float | None:
-        """The peak TCP speed at a search's highest safe scale, the others at the scenario's (a segment's desired
-        motion depends on its own scale alone: rest to rest)."""
-        safe = s.safe_scale
-        if safe is None:
-            return None
-        key = (s.case, s.segment, safe)
-        if key not in tcp_cache:
-            tcp_cache[key] = tcp_peaks_mm_s(at_scales(cfg, s.case, tuple(
-                safe if j == s.segment else b for j, b in enumerate(base))))[s.segment]
-        return tcp_cache[key]
-
-    recommended_config = at_scales(cfg, cfg.case, rec)
-    base_tcp, rec_tcp = tcp_peaks_mm_s(at_scales(cfg, cfg.case, base)), tcp_peaks_mm_s(recommended_config)
-    segments = tuple(Segment(i, base[i], base_tcp[i], recommended[i],
-                             rec_tcp[i] if recommended[i] is not None else None,
-                             tuple(case_segment(s, refined, base, tcp) for s in first if s.segment == i))
-                     for i in range(n))
-    scenario_ct = windows(at_scales(cfg, cfg.case, base))[-1][1]
-    not_safe = any(s.status == "none-safe" for s in segments)  # recommended.toml NOT SAFE: no cycle time to give
-    return Assessment(
-        config=cfg, cases=tuple(cases), lo=lo, hi=hi, tol=tol, base=base, parts=generated,
-        screening_runs=0 if generated is None else len(generated) * len(cases), segments=segments,
-        refinements=tuple(refinements), finals=finals, recommended_config=recommended_config,
-        cycle_time_s=(scenario_ct, None if not_safe else windows(recommended_config)[-1][1]),
-        runs=runner.count, runs_in_process=in_process, run_counts=None if generated is None else tuple(runner.tally()),
-        wall_time_s=time.perf_counter() - t0, warnings=warnings_of(runner, finals))

@@ -282,6 +282,11 @@ class Assessment:
     wall_time_s: float
     #: Every warning any run of the assessment logged, once, with the number of distinct runs that gave it.
     warnings: tuple[tuple[str, int], ...] = ()
+    #: A program's (program.py): recommended.script's text, and its re-run in every case as written (None: waypoints).
+    script: str | None = None
+    script_runs: dict[str, FinalRun] | None = None
+    #: recommended.toml of a program: the scenario running recommended.script (task.program beside it).
+    script_config: Any = None
 
     @property
     def not_exercised(self) -> tuple[int, ...]:
@@ -304,8 +309,8 @@ class Assessment:
 
     @property
     def safe(self) -> bool:
-        """The recommendation's re-run safe in every case."""
-        return all(f.verdict.safe for f in self.finals.values())
+        """The recommendation's re-run safe in every case (a program's: recommended.script's too)."""
+        return all(f.verdict.safe for f in (*self.finals.values(), *(self.script_runs or {}).values()))
 
 
 def final_verdict(runs: dict[str, RunRecord], win: list[Window], generated: bool) -> FinalVerdict:

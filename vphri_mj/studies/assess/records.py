@@ -38,6 +38,7 @@ import numpy as np
 from ...core.errors import SimulationError
 from ...robots.motion import segments
 from ...run.simulate import simulate
+from . import program
 from .parts import Part
 from .search import Outcome, Verdict
 
@@ -292,7 +293,10 @@ def evaluate(item: tuple[str, Any]) -> dict[str, Any]:
 
 def windows(cfg) -> list[Window]:
     """Per segment of a resolved task scenario: (start, end of motion, end of its window) on the
-    interpolation time [s]; the window holds the dwell after the motion (the last runs to infinity)."""
+    interpolation time [s]; the window holds the dwell after the motion (the last runs to infinity). A program's
+    segments are its moves (program.py: a blended move's motion overlaps the next window)."""
+    if program.is_program(cfg):
+        return program.windows(program.planned(cfg))
     seg = segments(cfg)
     out = []
     for i, (start, dur) in enumerate(zip(seg.starts, seg.durations, strict=True)):

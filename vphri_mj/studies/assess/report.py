@@ -34,6 +34,7 @@ from .assessment import (
     positions,
 )
 from .figures import risk_map, worst_figure
+from .program import move_tables, program_task
 from .records import folded
 from .search import evaluations_needed, grid_evaluations
 
@@ -194,8 +195,8 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
     scope = KeyValues((
         ("scenario", cfg.name), ("robot", cfg.robot.model), ("model file", Path(model["model_file"]).name),
         ("model sha256", model["model_sha256"]),
-        ("task", f"{len(a.segments)} segments through {len(task.waypoints)} waypoints, dwell {task.dwell:g} s, "
-                 f"order {task.order}" + (", back home" if task.return_home else "")),
+        ("task", program_task(a) or f"{len(a.segments)} segments through {len(task.waypoints)} waypoints, dwell "
+                 f"{task.dwell:g} s, order {task.order}" + (", back home" if task.return_home else "")),
         ("body parts", parts), ("cases", ", ".join(sorted(set(a.cases)))), ("standard", STANDARD),
         ("timestep [ms]", cfg.timestep * 1e3)))
     verdicts = Section("Verdicts per body region, mount and case", (
@@ -251,6 +252,7 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                       "scenario's scales) only where a refinement replaced it",
               formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
                        "first round's scale [-]": fixed(4)}),
+        *move_tables(a),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
                    ("cycle time at the recommended speeds [s]", recommended_ct if recommended_ct is not None else
                     f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)"),

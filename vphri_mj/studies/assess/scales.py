@@ -16,12 +16,16 @@ from ...scenario.resolve import resolve
 from ...scenario.toml import scenario_from_dict
 from ...scenario.write import flatten, unflatten
 from .parts import Part
+from .program import is_program, moves, planned
+from .program import tcp_peaks_mm_s as tcp_peaks_mm_s_of
 from .records import windows
 
 
 def base_scales(cfg) -> tuple[float, ...]:
     """The scenario's own fraction of the joint limits per segment: speed_scale x each factor (1 unset)."""
     task = cfg.task
+    if is_program(cfg):  # a program's: the factor on each move's v and a (program.py), 1 unset
+        return tuple(task.segment_speed_scales or (1.0,) * len(moves(cfg).windows))
     factors = task.segment_speed_scales or (1.0,) * len(task.durations)
     return tuple(task.speed_scale * f for f in factors)
 
@@ -32,7 +36,9 @@ def at_scales(cfg, case: str, scales, part: Part | None = None) -> Any:
     given duration is dropped: a slower task must run to its end); its [wall] the generated `part` if given."""
     flat = flatten(cfg)
     flat.pop("duration", None)
-    flat.update({"case": case, "task.speed_scale": 1.0, "task.segment_speed_scales": tuple(float(s) for s in scales)})
+    flat.update({"case": case, "task.segment_speed_scales": tuple(float(s) for s in scales)})
+    if not is_program(cfg):  # a program refuses any speed_scale but its default (program.py)
+        flat["task.speed_scale"] = 1.0
     if part is not None:
         flat.update(part.overrides())
     return resolve(scenario_from_dict(unflatten(flat))).config
@@ -41,7 +47,10 @@ def at_scales(cfg, case: str, scales, part: Part | None = None) -> Any:
 def tcp_peaks_mm_s(cfg, n: int = 4000) -> list[float]:
     """The peak flange speed of each segment of the desired (unfrozen) motion [mm/s]: forward kinematics
     of robots.motion.reference on n samples over the task, differentiated (central differences: at 4000
-    samples over a 10-30 s task the sixth-order polynomial's speed is resolved to better than 0.1 %)."""
+    samples over a 10-30 s task the sixth-order polynomial's speed is resolved to better than 0.1 %). A program's:
+    each move's peak TCP speed as planned (program.tcp_peaks_mm_s)."""
+    if is_program(cfg):
+        return tcp_peaks_mm_s_of(planned(cfg))
     win = windows(cfg)
     r = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site, cfg.robot.torque_limit)
     kin = kinematics(r)

@@ -31,6 +31,9 @@ from .assessment import (
     Search,
     positions,
 )
+from .program import CSV_COLUMNS as PROGRAM_COLUMNS
+from .program import SCALE as PROGRAM_SCALE
+from .program import SCRIPT, move_cells, moves
 from .records import folded
 from .report import write_report
 from .search import evaluations_needed, grid_evaluations
@@ -110,7 +113,7 @@ def document(a: Assessment) -> dict:
     else:
         body_parts = [p.as_dict() | {"position": p.position} for p in parts]
     scenario_ct, recommended_ct = a.cycle_time_s
-    return {
+    doc = {
         "scenario": cfg.name, "robot": cfg.robot.model, "model_file": record["model_file"],
         "model_sha256": record["model_sha256"], "cases": sorted(set(a.cases)),
         "body_parts": body_parts,
@@ -143,27 +146,47 @@ def document(a: Assessment) -> dict:
         "run_counts": None if a.run_counts is None else list(a.run_counts),
         "notes": list(a.notes),
     }
+    if a.script is not None:  # a program: each segment is a move (program.py), and recommended.script's re-run
+        traj = moves(cfg)
+        doc["search"]["scale"] = PROGRAM_SCALE
+        for entry, seg in zip(doc["segments"], a.segments, strict=True):
+            w = traj.windows[seg.index]
+            entry["move"] = {"line": w.line, "kind": w.kind, "name": w.name, "unit": w.unit, "program_v": w.v,
+                             "program_a": w.a, "recommended_v": move_cells(traj, seg.index, seg.recommended_scale)[-1]}
+            for cs in entry["cases"].values():
+                cs["highest_safe_v"] = None if cs["highest_safe_scale"] is None else w.v * cs["highest_safe_scale"]
+        doc["recommended_script_run"] = {c: _final(f) for c, f in a.script_runs.items()}
+    return doc
 
 
 def csv_text(a: Assessment) -> str:
     """segment_speeds.csv: one row per segment and case, the decided values (CSV_COLUMNS; README.md)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
+    traj = moves(a.config)  # a program's segments are its moves: their columns after the others (program.py)
+    w.writerow(CSV_COLUMNS + (() if traj is None else PROGRAM_COLUMNS))
     for seg in a.segments:
         for cs in seg.cases:
             d = cs.decided
             b = d.search.result.bound
+            more = [] if traj is None else [csv_cell(x) if isinstance(x, float) else "" if x is None else x
+                                            for x in move_cells(traj, seg.index, d.search.safe_scale)]
             w.writerow([seg.index, cs.case, d.search.status, csv_cell(d.search.safe_scale),
                         csv_cell(d.tcp_speed_mm_s), csv_cell(seg.scenario_scale),
                         csv_cell(seg.scenario_tcp_speed_mm_s), csv_cell(seg.recommended_scale),
                         "" if b is None else folded(b.outcome.reason)[0], len(cs.verdicts), cs.decided_by,
-                        csv_cell(cs.rounds[0].search.safe_scale)])
+                        csv_cell(cs.rounds[0].search.safe_scale)] + more)
     return buf.getvalue()
 
 
 def recommended_toml(a: Assessment) -> str:
-    """recommended.toml: the scenario at the recommended scales, said where a segment has none."""
+    """recommended.toml: the scenario at the recommended scales, said where a segment has none (a program's: the
+    scenario running recommended.script, beside it)."""
+    if a.script is not None:
+        head = ["# Written by `vphri assess`: the scenario running recommended.script (beside this file), the program",
+                "# with each move's v and a at the lowest over the cases of their highest safe factors (rounded down);",
+                "# a move that was not assessed, or has no safe speed, keeps its v and a (the script says which)."]
+        return "\n".join(head) + "\n" + scenario_to_toml(a.script_config)
     none, untested = list(a.not_safe), list(a.not_exercised)
     head = ["# Written by `vphri assess`: the scenario with the recommended speed of every segment, the lowest",
             "# over the cases of their highest safe fractions of the joint limits (task.speed_scale = 1, so each",
@@ -185,6 +208,8 @@ def write(a: Assessment, tmp: Path, started: str, t0: float) -> dict:
     atomic_write_text(tmp / "assessment.json", json.dumps(doc, indent=2, default=str) + "\n")
     atomic_write_text(tmp / "segment_speeds.csv", csv_text(a))
     atomic_write_text(tmp / "recommended.toml", recommended_toml(a))
+    if a.script is not None:
+        atomic_write_text(tmp / SCRIPT, a.script)
     info = run_info(started, time.perf_counter() - t0, scenario=a.config.name, runs=a.runs)
     atomic_write_text(tmp / "run.json", json.dumps(info, indent=2) + "\n")
     write_report(tmp, a, info["command"], info)
