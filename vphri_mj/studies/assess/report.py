@@ -34,6 +34,7 @@ from .assessment import (
     positions,
 )
 from .figures import risk_map, worst_figure
+from .program import SCALE as PROGRAM_SCALE
 from .program import move_tables, program_task
 from .records import folded
 from .search import evaluations_needed, grid_evaluations
@@ -232,8 +233,9 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
     ))
     scenario_ct, recommended_ct = a.cycle_time_s
     speeds = Section("Recommended speed per segment", (
-        Paragraph(f"Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits, "
-                  f"searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
+        Paragraph(("Each segment is a move of the program, its speed a " + PROGRAM_SCALE if a.script is not None else
+                   "Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits")
+                  + f", searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
                   f"most {evaluations_needed(a.lo, a.hi, a.tol)} runs a search, where a grid of the same resolution "
                   f"takes {grid_evaluations(a.lo, a.hi, a.tol)}); {OTHERS_HELD}. The recommendation is "
                   f"{RECOMMENDED_HOW}. {a.runs} runs in all."),
