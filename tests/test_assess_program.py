@@ -108,11 +108,13 @@ def test_recommended_script_changes_only_recommended_moves(cfg):
     assert "case A (x1 unsafe: hand (hand, clamped), episode 0: force transient at 1.1 x)" in new[7]
     assert new[9] == ("  movel(place_above, a=1.2, v=0.25)  # vphri: not assessed: no body part touched in this move "
                       "in any case; v and a kept\n")
-    a.segments = (_segment(0, None, "none-safe", "", [found]), _segment(1, 1.0, "recommended", "", [idle]))
-    out = P.script_text(a)
-    new = out.splitlines(keepends=True)
-    assert new[7] == "  movel(place, a=1.2, v=0.25)  # vphri: NOT SAFE: no safe speed in [x0.05, x1] of it in some " \
-                     "case; v and a kept\n"
+    low = _search("B", 0, Status.NONE_SAFE, None, True, "invalid run: joint speed: wrist_3_joint reached 19.8 rad/s")
+    low = Search("B", 0, SearchResult(Status.NONE_SAFE, 0.05, 1.0, 0.05, None, low.result.evaluations[0],
+                                      low.result.evaluations, ()))
+    a.segments = (_segment(0, None, "none-safe", "", [found, low]), _segment(1, 1.0, "recommended", "", [idle]))
+    new = P.script_text(a).splitlines(keepends=True)
+    assert new[7] == ("  movel(place, a=1.2, v=0.25)  # vphri: NOT SAFE: no safe speed in [x0.05, x1] of it in case B "
+                      "(x1 unsafe: invalid run: joint speed: wrist_3_joint reached 19.8 rad/s); v and a kept\n")
     assert new[9] == old[9]  # safe at the program's speed: untouched
 
 

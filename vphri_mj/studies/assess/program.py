@@ -91,15 +91,21 @@ def _why(seg) -> str:
     safe = [cs for cs in seg.cases if cs.decided.search.safe_scale is not None]
     cs = min(safe, key=lambda c: c.decided.search.safe_scale)
     b = cs.decided.search.result.bound
+    return f"the highest safe in case {cs.case}" + (" (the bracket's top)" if b is None else _bound(b))
+
+
+def _bound(b) -> str:
+    """" (x0.8 unsafe: <the reason's first clause, at most 120 characters>)" of a search's bound (None: "")."""
     if b is None:
-        return f"the highest safe in case {cs.case} (the bracket's top)"
-    return f"the highest safe in case {cs.case} (x{b.scale:.3g} {b.outcome.verdict.value}: " \
-           f"{b.outcome.reason.split('; ')[0][:120]})"
+        return ""
+    return f" (x{b.scale:.3g} {b.outcome.verdict.value}: {b.outcome.reason.split('; ')[0][:120]})"
 
 
 def _unassessed(seg, lo: float, hi: float) -> str:
     if seg.status == "none-safe":
-        return f"NOT SAFE: no safe speed in [x{lo:g}, x{hi:g}] of it in some case; v and a kept"
+        bad = [cs for cs in seg.cases if cs.decided.search.status == "none-safe"]
+        said = "; ".join(f"case {cs.case}" + _bound(cs.decided.search.result.bound) for cs in bad)
+        return f"NOT SAFE: no safe speed in [x{lo:g}, x{hi:g}] of it in {said or 'some case'}; v and a kept"
     return "not assessed: " + ("reached in no case" if "not reached" in seg.note else
                                "no body part touched in this move in any case") + "; v and a kept"
 
