@@ -120,7 +120,8 @@ def test_recommended_script_changes_only_recommended_moves(cfg):
 
 def test_a_timed_move_is_refused(tmp_path, cfg):
     """A move timed by t: assess refuses the program before anything runs, naming the line (its recommendation
-    would be a longer t, which recommended.script does not write)."""
+    would be a longer t, which recommended.script does not write); a bracket above the program's speed is refused
+    in a program's words."""
     (tmp_path / "place.script").write_text(SCRIPT.replace("movel(place_above, a=1.2, v=0.25)",
                                                           "movel(place_above, t=1.5)"))
     (tmp_path / "place.toml").write_text((DATA / "place.toml").read_text())
@@ -128,6 +129,8 @@ def test_a_timed_move_is_refused(tmp_path, cfg):
     with pytest.raises(ConfigError, match=r"line 10, movel to place_above has t = 1.5 s"):
         A.check(timed, ("A",), A.LO, A.HI, A.TOL)
     A.check(cfg, ("A",), A.LO, A.HI, A.TOL)
+    with pytest.raises(ConfigError, match=r"at most 1, got 1.5 \(a move's speed scale is the factor on its v and a"):
+        A.check(cfg, ("A",), A.LO, 1.5, A.TOL)
 
 
 @pytest.mark.slow

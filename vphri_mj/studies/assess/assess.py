@@ -174,8 +174,10 @@ def check(cfg, cases, lo, hi, tol, parts=None) -> None:
         raise ConfigError(f"assess.lo (--lo): a speed scale above 0 (a segment at 0 never moves), got {lo!r}")
     lo, hi, tol = check_bracket(lo, hi, tol, where="assess")
     if hi > 1.0:  # a scale is the fraction of the rated joint speeds and accelerations a segment runs at
-        raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} (a segment's speed scale is the fraction of "
-                          "the joints' rated speeds and accelerations it runs at; 1 runs them at their ratings)")
+        raise ConfigError(f"assess.hi (--hi): at most 1, got {hi!r} " + (
+            "(a move's speed scale is the factor on its v and a; 1 runs it as the program is written)"
+            if is_program(cfg) else "(a segment's speed scale is the fraction of the joints' rated speeds and "
+                                    "accelerations it runs at; 1 runs them at their ratings)"))
     check_moves(cfg)
     if cfg.body_parts:  # a part no motion can reach would be "no contact", untested, in every segment
         check_reach(cfg)
