@@ -29,6 +29,8 @@ from ...report.markdown import write_markdown
 from ...robots.assets import model_record
 from .assessment import OTHERS_HELD, RECOMMENDED_HOW, Assessment, Refinement, WorstEpisode, positions
 from .figures import episode_title, risk_map, worst_figure
+from .program import SCALE as PROGRAM_SCALE
+from .program import move_tables, program_task
 from .report_assessed import CANNOT_SEE, STANDARD, assessed_section, assumptions_section, limits_of
 from .report_decision import NOT_EXERCISED, Notes, decision_rows, decision_section
 from .search import evaluations_needed, grid_evaluations
@@ -218,7 +220,7 @@ def _scope(a: Assessment) -> KeyValues:
     return KeyValues((
         ("scenario", cfg.name), ("robot", f"{cfg.robot.model}: {model['model_file']}"),
         ("model sha256", model["model_sha256"]),
-        ("task", f"{len(a.segments)} segments through {len(cfg.task.waypoints)} waypoints"
+        ("task", program_task(a) or f"{len(a.segments)} segments through {len(cfg.task.waypoints)} waypoints"
                  + (", back home" if cfg.task.return_home else "")),
         ("body parts", parts), ("cases", ", ".join(sorted(set(a.cases)))),
         ("standard", "ISO/TS 15066:2016 Annex A (Assumptions)")))
@@ -266,8 +268,9 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
     none = (f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)" if a.not_safe else
             "none: a segment has no safe speed (recommended.toml: NOT SAFE)")
     speeds = Section("Speeds per segment and case", (
-        Paragraph(f"Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits, "
-                  f"searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
+        Paragraph(("Each segment is a move of the program, its speed a " + PROGRAM_SCALE if a.script is not None else
+                   "Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits")
+                  + f", searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
                   f"most {evaluations_needed(a.lo, a.hi, a.tol)} runs a search, where a grid of the same resolution "
                   f"takes {grid_evaluations(a.lo, a.hi, a.tol)}); {OTHERS_HELD}. The recommendation is "
                   f"{RECOMMENDED_HOW} (Table 1). {a.runs} runs in all."),
@@ -283,6 +286,7 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
                  caption="The refinements: a segment searched again where the recommendation's re-run was not safe"),)
           if refined else ()),
         *((p,) if (p := still_none(a)) else ()),
+        *move_tables(a),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
                    ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),
                    ("cycle time change, recommended - scenario [s] (negative: faster)",
