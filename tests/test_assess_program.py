@@ -27,6 +27,8 @@ from vphri_mj.studies.assess.search import Evaluation, Outcome, SearchResult, St
 
 DATA = Path(__file__).resolve().parent / "data"
 SCRIPT = (DATA / "place.script").read_text()
+#: The end-to-end test's descent onto the hand [m/s]: fast enough that the hand bounds it below x1.
+V_DOWN, A_DOWN = 0.5, 2.5  # [m/s], [m/s^2]: the hand at 341 N against its 280 N at x1
 
 
 @pytest.fixture(scope="module")
@@ -135,14 +137,18 @@ def test_a_timed_move_is_refused(tmp_path, cfg):
 
 @pytest.mark.slow
 def test_assess_a_program_end_to_end(tmp_path):
-    """`write_assessment` of tests/data/place.toml, case A, to 0.25 (about 35 s on a loaded machine): the descent
-    onto the clamped hand is bounded below the program's speed, recommended.script gives it the rounded-down v and
-    a with a comment, the way up (never reached: case A's stop on the hand holds) keeps its code with a comment,
+    """`write_assessment` of tests/data/place.toml with its descent at 0.5 m/s and 2.5 m/s^2, case A, to 0.25
+    (about 35 s on a loaded machine): the descent onto the clamped hand is bounded below the program's speed (at
+    0.25 m/s it is safe: the hand's transient force 0.67 x its limit), recommended.script gives it the rounded-down v
+    and a with a comment, the way up (never reached: case A's stop on the hand holds) keeps its code with a comment,
     every other line byte-identical; recommended.toml runs the script, safe; segment_speeds.csv names the moves."""
     from vphri_mj.run.simulate import simulate
     from vphri_mj.studies.assess.write import write_assessment
 
-    cfg = load_resolved(DATA / "place.toml").config
+    script = SCRIPT.replace("movel(place, a=1.2, v=0.25)", f"movel(place, a={A_DOWN}, v={V_DOWN})")
+    (tmp_path / "place.script").write_text(script)
+    (tmp_path / "place.toml").write_text((DATA / "place.toml").read_text())
+    cfg = load_resolved(tmp_path / "place.toml").config
     out, doc, a = write_assessment(cfg, tmp_path / "out", cases=("A",), tol=0.25)
     seg0 = doc["segments"][0]
     scale = seg0["recommended_scale"]
@@ -150,20 +156,20 @@ def test_assess_a_program_end_to_end(tmp_path):
     assert doc["segments"][1]["recommended_scale"] is None
     text = (out / "recommended.script").read_text()
     assert text == a.script
-    old, new = SCRIPT.splitlines(keepends=True), text.splitlines(keepends=True)
+    old, new = script.splitlines(keepends=True), text.splitlines(keepends=True)
     changed = [k + 1 for k, (x, y) in enumerate(zip(old, new, strict=True)) if x != y]
     assert changed == [8, 10]
-    assert new[7].startswith(f"  movel(place, a={round_down(1.2 * scale)!r}, v={round_down(0.25 * scale)!r})  "
-                             f"# vphri: v was 0.25, a was 1.2: x{scale:.3g} of the program's speed, the highest "
-                             "safe in case A (x")
-    assert seg0["move"]["recommended_v"] == round_down(0.25 * scale)
+    down = f"  movel(place, a={round_down(A_DOWN * scale)!r}, v={round_down(V_DOWN * scale)!r})  "
+    assert new[7].startswith(down + f"# vphri: v was {V_DOWN}, a was {A_DOWN}: x{scale:.3g} of the program's speed, "
+                             "the highest safe in case A (x")
+    assert seg0["move"]["recommended_v"] == round_down(V_DOWN * scale)
     assert new[9].startswith("  movel(place_above, a=1.2, v=0.25)  # vphri: not assessed")
     assert doc["recommended_script_run"]["A"]["safe"]
     assert json.loads((out / "assessment.json").read_text())["recommended_script_run"]["A"]["safe"]
     rows = list(csv.DictReader((out / "segment_speeds.csv").open()))
-    assert [(r["line"], r["kind"], r["unit"], r["program_v"]) for r in rows] == [("8", "movel", "m/s", "0.25"),
+    assert [(r["line"], r["kind"], r["unit"], r["program_v"]) for r in rows] == [("8", "movel", "m/s", str(V_DOWN)),
                                                                                 ("10", "movel", "m/s", "0.25")]
-    assert float(rows[0]["highest_safe_v"]) == pytest.approx(0.25 * scale) and rows[1]["highest_safe_v"] == ""
+    assert float(rows[0]["highest_safe_v"]) == pytest.approx(V_DOWN * scale) and rows[1]["highest_safe_v"] == ""
     rerun = load_resolved(out / "recommended.toml").config
     assert Path(rerun.task.program) == (out / "recommended.script").resolve()
     s = simulate(rerun).summary()

@@ -216,3 +216,18 @@ def test_an_untouched_part_has_no_margin_and_is_drawn_untested_not_green():
     assert to_rgba(UNTOUCHED) in fills
     texts = [t.get_text() for t in fig.axes[0].texts]
     assert texts == [f"{1.0 - HAND_EPISODE['ratio']:.0%}"]  # one margin written: the touched hand's
+
+
+def test_the_assumptions_state_the_safety_system_with_per_joint_and_switched_off_limits():
+    """The safety system's limits as the scenario holds them: one number, one per joint (joint speeds) or a word
+    ("off": the stopping time and distance limits); the factory UR3 limits of ur3-pick-place-B-safety."""
+    import vphri_mj
+    from vphri_mj.scenario.resolve import resolve
+    from vphri_mj.studies.assess.report_assessed import safety_said
+
+    cfg = resolve(vphri_mj.preset("ur3-pick-place-B-safety")).config
+    said = safety_said(cfg)
+    assert said.startswith("on, stop category 0: ")
+    assert "joint_speed_limit_deg_s = 180, 180, 180, 360, 360, 360" in said
+    assert "tcp_force_limit_N = 150" in said and "stopping_time_limit_ms = off" in said
+    assert safety_said(resolve(vphri_mj.preset("ur3-pick-place-B")).config).startswith("off")

@@ -19,6 +19,7 @@ from ...report.canvas import new_figure
 from ...robots.motion import flange_path, segments
 from ...run.scene import euler_to_quat
 from .assessment import Assessment, Series, WorstEpisode
+from .program import move_spans
 
 #: The margin's colour scale [-]: 1 - worst value / its limit, from -1 (twice the limit) to 1 (no force);
 #: red below 0 (over the limit), green above.
@@ -183,7 +184,10 @@ def flange_figure(cfg, parts: tuple[tuple[str, tuple, tuple, tuple, str], ...]):
 
     times, xyz = flange_path(cfg, 800)
     xyz = 1e3 * xyz
+    spans = move_spans(cfg)  # a program: its moves; else the waypoint segments
     seg = segments(cfg)
+    starts, durations = ((seg.starts, seg.durations) if spans is None else
+                         ([t0 for _, t0, _ in spans], [d for _, _, d in spans]))
     fig, axes = new_figure((7.6, 3.9), 1, 2)
     for ax, (i, j), view in zip(axes, ((0, 1), (0, 2)), ("from above", "from the side"), strict=True):
         ax.plot(xyz[:, i], xyz[:, j], color="#1f4e79", lw=1.2, label="flange path")
@@ -197,7 +201,7 @@ def flange_figure(cfg, parts: tuple[tuple[str, tuple, tuple, tuple, str], ...]):
                 ax.annotate(label, (1e3 * pos[i], 1e3 * pos[j]), fontsize=6, color="#7f0000",
                             xytext=(4, -8), textcoords="offset points")
         span = float(np.ptp(xyz[:, [i, j]], axis=0).max()) or 1.0
-        for k, (start, dur) in enumerate(zip(seg.starts, seg.durations, strict=True)):
+        for k, (start, dur) in enumerate(zip(starts, durations, strict=True)):
             a, mid, b = (int(np.clip(np.searchsorted(times, x), 0, len(times) - 1))
                          for x in (start, start + dur / 2, start + dur))
             # A segment seen end-on in this view (a move straight down from above): its number beside the path,
@@ -206,7 +210,7 @@ def flange_figure(cfg, parts: tuple[tuple[str, tuple, tuple, tuple, str], ...]):
             ax.annotate(str(k), (xyz[mid, i], xyz[mid, j]), xytext=((12 if k % 2 else -12) if still else 0, 0),
                         textcoords="offset points", fontsize=7, ha="center", va="center", color="white",
                         bbox={"boxstyle": "circle,pad=0.2", "fc": "#1f4e79", "ec": "none"})
-        ends = [int(np.clip(np.searchsorted(times, s), 0, len(times) - 1)) for s in seg.starts]
+        ends = [int(np.clip(np.searchsorted(times, s), 0, len(times) - 1)) for s in starts]
         ax.plot(xyz[ends, i], xyz[ends, j], "o", ms=3, color="k", label="segment start")
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]" if j == 1 else "z [mm]")

@@ -39,7 +39,7 @@ SCRIPT = "recommended.script"
 
 def is_program(cfg) -> bool:
     """Whether a scenario's task is a robot program (task.program)."""
-    return getattr(cfg, "task", None) is not None and cfg.task.program is not None
+    return getattr(getattr(cfg, "task", None), "program", None) is not None
 
 
 def moves(cfg):
@@ -48,6 +48,15 @@ def moves(cfg):
     if not is_program(cfg):
         return None
     return planned(dataclasses.replace(cfg, task=dataclasses.replace(cfg.task, segment_speed_scales=None)))
+
+
+def move_spans(cfg) -> list[tuple[str, float, float]] | None:
+    """Per move of a program scenario (each an assessed segment): (its name, "line 8, movel to place", its start,
+    its motion's duration [s]); None for a waypoint task."""
+    traj = moves(cfg)
+    if traj is None:
+        return None
+    return [(w.name, float(w.start), float(w.end - w.start)) for w in traj.windows]
 
 
 def windows(traj) -> list[tuple[float, float, float]]:

@@ -22,6 +22,7 @@ from ...robots.motion import segments
 from ...robots.registry import robot
 from .assessment import GENERATED_HOW, Assessment, positions
 from .figures import flange_figure
+from .program import is_program, move_spans
 from .report_decision import moves
 from .search import evaluations_needed
 
@@ -80,6 +81,10 @@ def figure_parts(a: Assessment) -> tuple[tuple, ...]:
 def task_rows(a: Assessment) -> tuple[tuple, ...]:
     """Per segment: its move, the target [mm] of its end, its duration and peak TCP speed at the scenario's speed."""
     cfg = a.config
+    spans = move_spans(cfg)
+    if spans is not None:  # a program: its moves, their targets in the program's own words
+        return tuple((s.index, name, "as the program's line says", dur, s.scenario_scale, s.scenario_tcp_speed_mm_s)
+                     for s, (name, _, dur) in zip(a.segments, spans, strict=True))
     seg = segments(cfg)
     ends = [*cfg.task.waypoints, *(["home"] if cfg.task.return_home else [])]
     rows = []
@@ -104,8 +109,9 @@ def assessed_section(a: Assessment) -> Section:
               caption="The body parts, in the robot's base frame"),
         Table(("segment", "move", "target x, y, z [mm]", "duration at the scenario's speed [s]",
                "scenario scale [-]", "scenario peak TCP [mm/s]"), task_rows(a),
-              caption=f"The task: {len(cfg.task.waypoints)} waypoints of the flange, a dwell of {cfg.task.dwell:g} s "
-                      f"at each, polynomial order {cfg.task.order}",
+              caption=(f"The task: the program {cfg.task.program}, each move a segment" if is_program(cfg) else
+                       f"The task: {len(cfg.task.waypoints)} waypoints of the flange, a dwell of {cfg.task.dwell:g} s "
+                       f"at each, polynomial order {cfg.task.order}"),
               formats={"duration at the scenario's speed [s]": fixed(3), "scenario scale [-]": fixed(3),
                        "scenario peak TCP [mm/s]": fixed(0)}),
         Image.of(flange_figure(cfg, figure_parts(a)), "The flange's desired path from above and from the side, "
@@ -115,11 +121,14 @@ def assessed_section(a: Assessment) -> Section:
     ), page_break=True)
 
 
-def _safety(cfg) -> str:
+def safety_said(cfg) -> str:
     s = cfg.safety
     if not s.enabled:
         return "off (no safety function of the robot stops it; only the scenario's collision reaction acts)"
-    limits = [f"{f.name} = {getattr(s, f.name):g}" for f in dataclasses.fields(s)
+    def said(v) -> str:  # one number, one per joint, or a word ("off")
+        return v if isinstance(v, str) else _nums(v) if isinstance(v, tuple | list) else f"{float(v):g}"
+
+    limits = [f"{f.name} = {said(getattr(s, f.name))}" for f in dataclasses.fields(s)
               if f.name.endswith(("_limit_deg_s", "_limit_mm_s", "_limit_N", "_limit_kg_m_s", "_limit_W",
                                   "_limit_ms", "_limit_mm")) and getattr(s, f.name) is not None]
     return f"on, stop category {s.stop_category}: " + (", ".join(limits) if limits else "no limit set")
@@ -141,7 +150,7 @@ def assumptions_section(a: Assessment) -> Section:
         ("torque limits [N m]", _nums(cfg.robot.torque_limit) if cfg.robot.torque_limit else "the model's"),
         ("controller kp [N m/rad], kd [N m s/rad]", f"{_nums(cfg.controller.kp)}; {_nums(cfg.controller.kd)}"),
         ("collision detection", f"threshold {det.threshold:g}, estimator {det.estimator}, reaction {det.reaction}"),
-        ("safety system", _safety(cfg)),
+        ("safety system", safety_said(cfg)),
         ("validity rules", f"joint speed <= {val.speed_over_rated:g} x rated; saturated share <= "
                            f"{val.saturated_share:g}; compression <= {val.compression_factor:g} x; body part travel "
                            f"<= {val.part_travel_m:g} m"),

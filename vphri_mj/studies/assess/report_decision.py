@@ -18,6 +18,7 @@ import re
 
 from ...report.document import Paragraph, Preformatted, Section, Table, fixed
 from .assessment import Assessment, FinalRun
+from .program import move_spans
 
 #: A text longer than this [characters] is folded out of a table cell into the appendix (a cell of the report's
 #: widest table is about 25 characters wide at A4: 140 is six lines, the longest a row may take).
@@ -72,7 +73,11 @@ def warnings(a: Assessment) -> tuple[tuple[str, int], ...]:
 
 
 def moves(cfg) -> list[str]:
-    """Each segment's move in words: "home → w0", "w0 → w1", ..., "w5 → home" (waypoints numbered from 0)."""
+    """Each segment's move in words: "home → w0", "w0 → w1", ..., "w5 → home" (waypoints numbered from 0); a
+    program's "line 8, movel to place"."""
+    spans = move_spans(cfg)
+    if spans is not None:  # a program: each move named by its line
+        return [name for name, _, _ in spans]
     task = cfg.task
     stops = ["home"] + [f"w{k}" for k in range(len(task.waypoints))] + (["home"] if task.return_home else [])
     return [f"{a}\u00a0→\u00a0{b}" for a, b in zip(stops, stops[1:], strict=False)]
@@ -97,15 +102,15 @@ def bounding(a: Assessment, seg):
     return min(out, key=lambda cs: cs.decided.search.result.safe_scale or 0.0)
 
 
-def top_of_bracket(seg) -> str:
+def top_of_bracket(seg, top: str = "the rated joint limits") -> str:
     """A segment safe to the top of the bracket, with the cases that say so: "in every case" only where every case
     exercised it; otherwise the cases that did, and what the others were (not exercised, not reached)."""
     said = {cs.case: cs.decided.search.status for cs in seg.cases}
     others = {c: st for c, st in said.items() if st in ("not-reached", NOT_EXERCISED)}
     if not others:
-        return "safe to the top of the bracket, the rated joint limits, in every case"
+        return f"safe to the top of the bracket, {top}, in every case"
     tested = [c for c in said if c not in others]
-    return (f"safe to the top of the bracket, the rated joint limits, in {', '.join(tested)} (the cases that touched "
+    return (f"safe to the top of the bracket, {top}, in {', '.join(tested)} (the cases that touched "
             "a body part in it); " + "; ".join(f"{st.replace('-', ' ')} in {c}" for c, st in others.items()))
 
 
@@ -128,7 +133,8 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
         b = cs.decided.search.result.bound
         detail = {} if b is None else (b.outcome.detail or {})
         status = "NOT SAFE" if seg.recommended_scale is None else "set"
-        why = top_of_bracket(seg) if b is None else notes.fold(b.outcome.reason)
+        top = "the program's own v and a" if move_spans(a.config) is not None else "the rated joint limits"
+        why = top_of_bracket(seg, top) if b is None else notes.fold(b.outcome.reason)
         rows.append((seg.index, move, status, seg.recommended_tcp_speed_mm_s, seg.recommended_scale,
                      None if b is None else cs.case, _part_of(a, detail) or ("none: an invalid run" if b else None),
                      why))
