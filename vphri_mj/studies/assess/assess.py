@@ -79,6 +79,7 @@ from .records import (
     touched_count,
     windows,
 )
+from .resume import Kept, RunStore
 from .rounds import case_segment, decide
 from .scales import at_scales, base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
@@ -95,14 +96,15 @@ class Runner:
     its compiled loop and models between runs) or on a Dask scheduler, each distinct scenario once: two
     searches that ask for the same scales share the run. Thread-safe: each search has a thread."""
 
-    def __init__(self, workers: int | None, scheduler: str | None, progress: Callable[[str], None] | None):
+    def __init__(self, workers: int | None, scheduler: str | None, progress: Callable[[str], None] | None,
+                 store: RunStore | None = None):
         self.executor = open_executor(workers, scheduler)
-        # Fork the workers now, from this (the main) thread: they then keep the kernel's parent-death signal
-        # (core.executor.LocalExecutor.start; forked from a search thread they would rely on the 1 s watchdog
-        # alone; before that rule a worker died with its forking thread: a broken pool in the refinement of
-        # ur5e-pick-place-B).
+        self.store = store  # the finished runs kept for a resume (resume.py), or None
+        # Fork the workers now, from the main thread, so they keep the parent-death signal (LocalExecutor.start:
+        # forked from a search thread, a worker died with it, a broken pool in ur5e-pick-place-B's refinement).
         self.executor.start()
         self.futures: dict[tuple, Any] = {}
+        self.items: dict[tuple, tuple] = {}
         self.counted: set[tuple] = set()
         self.lock = threading.Lock()
         self.progress = progress
@@ -117,7 +119,10 @@ class Runner:
             fut = self.futures.get(key)
             if fut is None:
                 name = f"{case}:" + ",".join(f"{s:.6g}" for s in scales) + ("" if part is None else f":{part.name}")
-                fut = self.futures[key] = self.submit((name, at_scales(cfg, case, scales, part)))
+                run = at_scales(cfg, case, scales, part)
+                fut = self.store.get(name, run) if self.store else None
+                self.futures[key] = fut = fut or self.submit((name, run))
+                self.items[key] = (name, run)
         return key, fut
 
     def prefetch(self, cfg, items) -> None:
@@ -132,10 +137,13 @@ class Runner:
             if key not in self.counted:
                 self.counted.add(key)
                 self.count += 1
+                kept = isinstance(fut, Kept)
+                if self.store and not kept:
+                    self.store.put(*self.items[key], rec)
                 if self.progress:
                     self.progress(f"run {self.count}: case {case}, scales {rec['key'].split(':')[1]}"
                                   + ("" if part is None else f", {part.name}") + ": "
-                                  + ("valid" if rec["valid"] else "invalid"))
+                                  + ("valid" if rec["valid"] else "invalid") + (" (kept from before)" if kept else ""))
         return rec
 
     def tally(self) -> list[dict]:

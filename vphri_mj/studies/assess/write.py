@@ -10,6 +10,7 @@ import csv
 import dataclasses
 import io
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from .program import SCALE as PROGRAM_SCALE
 from .program import SCRIPT, move_cells, moves
 from .records import folded
 from .report import write_report
+from .resume import RunStore
 from .search import evaluations_needed, grid_evaluations
 
 #: Why assessment.json gives no recommended cycle time (format: the segments recommended.toml calls NOT SAFE).
@@ -224,7 +226,11 @@ def write_assessment(cfg, out: str | Path, *, cases, workers: int | None = 1, sc
     parts.generated_parts)."""
     check(cfg, cases, lo, hi, tol, parts)  # before a worker starts or the directory is staged
     started, t0 = now(), time.perf_counter()
-    runner = Runner(workers, scheduler, progress)
+    store = RunStore(out)
+    if store.found and progress:
+        progress(f"resuming: {len(store.found)} finished runs kept in {store.path} (each used where its scenario is "
+                 "unchanged)")
+    runner = Runner(workers, scheduler, progress, store)
     ok = False
     try:
         with staged_directory(out, overwrite=overwrite, kind="assess") as tmp:
@@ -233,4 +239,9 @@ def write_assessment(cfg, out: str | Path, *, cases, workers: int | None = 1, sc
         ok = True
     finally:
         runner.close(cancel=not ok)
+        if ok:
+            store.remove()
+        elif store.path.is_dir():
+            print(f"vphri assess: {len(list(store.path.glob('*.json')))} finished runs kept in {store.path}: the same "
+                  "command resumes from them", file=sys.stderr)
     return Path(out), doc, a
