@@ -271,6 +271,10 @@ def preset_toml(name: str, case: str, wall: parts.WallConfig, touch: tuple[float
         "[sensors]",
         "resolution = 2.3968e-05   # [rad]: an 18-bit encoder (as paper-B)",
         "",
+        "[safety]",
+        "enabled = true  # the robot's safety system: its factory limits (vphri_mj/robots/safety.py), Category 0",
+        "stop_category = 0",
+        "",
     ]
     return "\n".join(lines)
 

@@ -230,4 +230,4 @@ def test_the_assumptions_state_the_safety_system_with_per_joint_and_switched_off
     assert said.startswith("on, stop category 0: ")
     assert "joint_speed_limit_deg_s = 180, 180, 180, 360, 360, 360" in said
     assert "tcp_force_limit_N = 150" in said and "stopping_time_limit_ms = off" in said
-    assert safety_said(resolve(vphri_mj.preset("ur3-pick-place-B")).config).startswith("off")
+    assert safety_said(resolve(vphri_mj.preset("paper-B")).config).startswith("off")  # the paper's idealised arm

@@ -326,13 +326,17 @@ def test_the_unreachable_example_exits_2_from_the_command_line(tmp_path, capsys)
 
 @pytest.mark.slow
 def test_a_later_segment_is_judged_after_an_earlier_overspeed_on_the_ur5e(ur5e):
-    """The issue's 7-DoF example built on a shipped robot: ur5e-pick-place-B with segment 4 (down onto the hand)
-    at the full rated speed, where case B's wrist 1 passes its rated speed (4.39 rad/s, 1.40x) in segment 4.
-    Segment 5's search (the others at that speed) is then judged on segment 5's own contacts, both its runs
-    invalid from the break in segment 4 (before: every run invalid, "no safe speed" in segment 5)."""
+    """The issue's 7-DoF example built on a shipped robot: ur5e-pick-place-B, its safety system off, with
+    segment 4 (down onto the hand) at the full rated speed, where case B's wrist 1 passes its rated speed
+    (4.39 rad/s, 1.40x) in segment 4. Segment 5's search (the others at that speed) is then judged on
+    segment 5's own contacts, both its runs invalid from the break in segment 4 (before: every run invalid,
+    "no safe speed" in segment 5)."""
     task = dataclasses.replace(ur5e.task, segment_speed_scales=(1.0, 1.0, 1.0, 1.0, 2.0, 1.0, 1.0), durations=None,
                                joints=None)
-    cfg = resolve(dataclasses.replace(ur5e, task=task, duration=None)).config
+    # Without the robot's safety system (the rated-speed rule's setting): with it, the joint speed limit stops
+    # the swinging wrist and the run is valid.
+    idealised = dataclasses.replace(ur5e.safety, enabled=False)
+    cfg = resolve(dataclasses.replace(ur5e, task=task, duration=None, safety=idealised)).config
     runner = A.Runner(1, None, None)
     try:
         s = A.search_segment(runner, cfg, "B", 5, A.LO, A.HI, A.TOL)
