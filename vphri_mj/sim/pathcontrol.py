@@ -50,6 +50,18 @@ def brake_prediction(rate, decel, w):
 
 
 @jit
+def flange_norm(jacp, dof_idx, x):
+    """|J_p x| [m or m/s]: the flange's displacement (or speed) from the joints' angles (or speeds) `x`."""
+    d2 = 0.0
+    for c in range(3):
+        v = 0.0
+        for i in range(x.shape[0]):
+            v += jacp[c, dof_idx[i]] * x[i]
+        d2 += v * v
+    return math.sqrt(d2)
+
+
+@jit
 def extent(category, pred_rate, pred_decel, decel, w, scale, jacp, dof_idx, phi):
     """(time [s], flange distance [m]) of the configured stop from the joint speeds scale * w: Category 0 the
     calibrated brake per joint (brake_prediction), 1 and 2 every joint decelerated in proportion in the time the
@@ -66,13 +78,7 @@ def extent(category, pred_rate, pred_decel, decel, w, scale, jacp, dof_idx, phi)
             t_max = max(t_max, abs(scale * w[i]) / decel[i])
         for i in range(n):
             phi[i] = 0.5 * scale * w[i] * t_max
-    d2 = 0.0
-    for c in range(3):
-        v = 0.0
-        for i in range(n):
-            v += jacp[c, dof_idx[i]] * phi[i]
-        d2 += v * v
-    return t_max, math.sqrt(d2)
+    return t_max, flange_norm(jacp, dof_idx, phi)
 
 
 @jit
@@ -85,13 +91,7 @@ def override(joint, tcp, time, distance, category, pred_rate, pred_decel, decel,
         if abs(u[i]) * s > joint[i]:
             s = joint[i] / abs(u[i])
     if tcp < np.inf:
-        v2 = 0.0
-        for c in range(3):
-            v = 0.0
-            for i in range(n):
-                v += jacp[c, dof_idx[i]] * u[i]
-            v2 += v * v
-        v = math.sqrt(v2)
+        v = flange_norm(jacp, dof_idx, u)
         if v * s > tcp:
             s = tcp / v
     if time < np.inf or distance < np.inf:
