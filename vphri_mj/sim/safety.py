@@ -47,7 +47,7 @@ import numpy as np
 from .codes import SafetyFunction, SafetyPhase
 from .jit import jit
 from .mjc import mj_jac
-from .pathcontrol import extent, override
+from .pathcontrol import extent, flange_norm, override
 
 # The codes as plain numbers (numba compares and stores floats; an IntEnum does not cast to float).
 RUNNING, DETECTING, STOPPING, STOPPED = (float(c) for c in SafetyPhase)
@@ -116,7 +116,6 @@ class State(NamedTuple):
     t_dec: np.ndarray  # Category 1/2: the deceleration's duration [s] (1 value)
     jacp: np.ndarray  # (3, nv) scratch: the flange's point Jacobian
     point: np.ndarray  # (3,) scratch
-    velocity: np.ndarray  # (3,) scratch: the flange's velocity
     a: np.ndarray  # (3, 3) scratch: J_p J_p^T + mu I
     m: np.ndarray  # (3, 3) scratch: Cramer's matrices
     b: np.ndarray  # (3,) scratch: J_p tau_ext
@@ -177,7 +176,7 @@ def new_state(n: int, nv: int) -> State:
     one = lambda v: np.full(1, float(v))  # noqa: E731
     return State(phase=one(RUNNING), function=one(NONE), value=one(0.0), joint=one(-1),
                  issue_step=one(-1), start=one(-1), q0=np.zeros(n), v0=np.zeros(n), t_dec=one(0.0),
-                 jacp=np.zeros((3, nv)), point=np.zeros(3), velocity=np.zeros(3), a=np.zeros((3, 3)),
+                 jacp=np.zeros((3, nv)), point=np.zeros(3), a=np.zeros((3, 3)),
                  m=np.zeros((3, 3)), b=np.zeros(3), phi=np.zeros(n), unit=np.zeros(n))
 
 
@@ -206,16 +205,11 @@ def monitor(p, s, k, mp, dp, qd, tau_ext, q_d, qd_d, rate, ov, out):
         for i in range(n):
             if abs(qd[i]) > p.joint_speed[i]:
                 violate(s, k, JOINT_SPEED, abs(qd[i]), i, p.delay[JOINT_SPEED])
-        # the flange: its point Jacobian, its velocity, the force the estimate implies there
+        # the flange: its point Jacobian, its speed, the force the estimate implies there
         for c in range(3):
             s.point[c] = p.site_xpos[p.site, c]
         mj_jac(mp, dp, s.jacp.ctypes.data, 0, s.point.ctypes.data, p.site_body)
-        for c in range(3):
-            v = 0.0
-            for i in range(n):
-                v += s.jacp[c, p.dof_idx[i]] * qd[i]
-            s.velocity[c] = v
-        speed = math.sqrt(s.velocity[0] ** 2 + s.velocity[1] ** 2 + s.velocity[2] ** 2)
+        speed = flange_norm(s.jacp, p.dof_idx, qd)
         if speed > p.limits[TCP_SPEED]:
             violate(s, k, TCP_SPEED, speed, -1, p.delay[TCP_SPEED])
         if p.limits[TCP_FORCE] < np.inf:
