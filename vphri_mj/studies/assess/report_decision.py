@@ -18,7 +18,7 @@ import re
 
 from ...report.document import Paragraph, Preformatted, Section, Table, fixed
 from .assessment import Assessment, FinalRun
-from .program import move_spans
+from .program import is_program, move_spans
 
 #: A text longer than this [characters] is folded out of a table cell into the appendix (a cell of the report's
 #: widest table is about 25 characters wide at A4: 140 is six lines, the longest a row may take).
@@ -119,6 +119,7 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
     why (the bound's reason, folded)."""
     rows = []
     idle = set(not_exercised(a))
+    top = "the program's own v and a" if is_program(a.config) else "the rated joint limits"
     for seg, move in zip(a.segments, moves(a.config), strict=False):
         cs = bounding(a, seg)
         if seg.index in idle:
@@ -133,7 +134,6 @@ def decision_rows(a: Assessment, notes: Notes) -> tuple[tuple, ...]:
         b = cs.decided.search.result.bound
         detail = {} if b is None else (b.outcome.detail or {})
         status = "NOT SAFE" if seg.recommended_scale is None else "set"
-        top = "the program's own v and a" if move_spans(a.config) is not None else "the rated joint limits"
         why = top_of_bracket(seg, top) if b is None else notes.fold(b.outcome.reason)
         rows.append((seg.index, move, status, seg.recommended_tcp_speed_mm_s, seg.recommended_scale,
                      None if b is None else cs.case, _part_of(a, detail) or ("none: an invalid run" if b else None),
