@@ -93,3 +93,27 @@ def test_the_remedy_of_light_links_keeps_the_run_valid_in_b_physical(run):
     other = vphri_mj.simulate(load_scenario("ur3-pick-place-B", {**ONCE_DIVERGED, "case": "B-physical"}))
     assert other.recording.length == other.config.n_steps
     assert np.max(np.abs(other.recording["qd"])) < 0.2 * stability.MAX_SPEED
+
+
+@pytest.mark.parametrize(("omega_dt", "said"), [(0.5004, "0.5004 > 0.5"), (0.504, "0.504 > 0.5"),
+                                                (0.64, "0.64 > 0.5"), (0.5000000001, "0.5000000001 > 0.5")])
+def test_the_coarse_integration_warning_reads_true(monkeypatch, caplog, omega_dt, said):
+    """A mode just above the accuracy bound is printed with the digits that make the inequality read true
+    ("0.5004 > 0.5", never "0.50 > 0.5"); the check itself compares the unrounded number."""
+    mode = {"mode": "PD on the rotor of shoulder_lift_joint", "omega_dt": omega_dt, "max_stable_dt_s": 0.004,
+            "omega_rad_s": 500.0, "damping_rate_1_s": 10.0}
+    monkeypatch.setattr(stability, "modes", lambda scenario: [mode])
+    with caplog.at_level("WARNING", logger="vphri_mj"):
+        assert stability.check(None) == [mode]
+    (msg,) = [r.getMessage() for r in caplog.records]
+    assert f"stability number {said}, integrated coarsely" in msg
+    number = float(msg.split("stability number ")[1].split(" ")[0])
+    assert number > stability.ACCURATE
+
+
+def test_no_coarse_integration_warning_at_the_bound(monkeypatch, caplog):
+    mode = {"mode": "PD", "omega_dt": stability.ACCURATE, "max_stable_dt_s": 0.004}
+    monkeypatch.setattr(stability, "modes", lambda scenario: [mode])
+    with caplog.at_level("WARNING", logger="vphri_mj"):
+        stability.check(None)
+    assert caplog.records == []
