@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from synthetic_runs import synthetic
 from test_assess import short_place_task
 
 import vphri_mj
@@ -115,21 +116,42 @@ def test_a_free_lower_arm_held_at_its_reach_is_safe_where_it_was_invalid(generat
     assert c["bounded_by"]["run"].endswith("hand-clamped-0.5") and c["bounded_by"]["scale"] == pytest.approx(0.525)
 
 
-@pytest.mark.xfail(strict=True, reason="its premise is gone: the free lower arm that made segment 0 none-safe is held "
-                   "at its reach now; the refinement invariant needs a fixture with a refinement")
-def test_a_refinement_never_raises_a_segment_s_value(generated):
-    """Segment 0 has no safe scale in case A (some part is over a limit even at 0.05); the recommendation's re-run
-    is not safe, and its refinement searches only the parts over a limit there, which it finds safe at 0.05. That
-    answers for those parts only: the segment stays without a safe scale, decided by the search (before
-    rounds.py, refinement 1 raised the recommendation from none to 0.05)."""
-    _, _, (out, doc, _) = generated
-    assert doc["refinements"] and all(r["segment"] == 0 for r in doc["refinements"])
+@pytest.fixture(scope="module")
+def synthetic_generated(tmp_path_factory):
+    """ur5e_to_the_place without its hand, a clamped hand and lower arm generated at mid-path, case B, on synthetic
+    runs (tests/synthetic_runs.py): the hand touches segments 1, 2 and 4, the lower arm segment 4 only."""
+    from test_assess_refine import ur5e_to_the_place
+
+    with pytest.MonkeyPatch.context() as mp:
+        synthetic(mp)
+        cfg = ur5e_to_the_place()
+        cfg = resolve(dataclasses.replace(cfg, wall=dataclasses.replace(cfg.wall, enabled=False))).config
+        parts = P.generated_parts(cfg, grid=((0.5, 0.0, 0.0),), regions=("hand", "lower_arm"), mounts=("clamped",))
+        out = tmp_path_factory.mktemp("assess-parts-synthetic") / "out"
+        return parts, write_assessment(cfg, out, cases=("B",), parts=parts)
+
+
+def test_a_refinement_never_raises_a_segment_s_value(synthetic_generated):
+    """Segment 4 is bounded by the lower arm (2/3 with segment 2 at the scenario's 0.5); the recommendation's
+    re-run is over a limit for the hand only (in segment 2, whose neighbour now runs at 1.0), so the refinement
+    searches only the hand, in every segment the hand's re-run touched: in segment 4 the hand is safe at every
+    scale. That answers for the hand only: segment 4 keeps the lower arm's value, decided by the search, in the
+    recommendation and recommended.toml (before rounds.py, a refinement's value replaced the first round's)."""
+    parts, (out, doc, a) = synthetic_generated
+    hand, arm = (p.name for p in parts)
+    refined = {r["segment"]: r for r in doc["refinements"]}
+    assert sorted(refined) == [1, 2, 4]
+    assert {e["run"].rsplit(":", 1)[1] for seg in doc["segments"] for e in seg["cases"]["B"]["evaluations"]
+            if e["round"] != "search"} == {hand}  # only the part over a limit is searched again
+    r = refined[4]
+    assert r["highest_safe_scale"] == 1.0 and r["bounded_by"] is None  # the hand alone: the whole bracket safe
+    assert r["now"] == r["was"] == pytest.approx(2 / 3, abs=0.05) and r["was"] <= 2 / 3
+    c = doc["segments"][4]["cases"]["B"]
+    assert c["decided_by"] == "search" and c["bounded_by"]["run"].endswith(arm)
+    assert doc["segments"][4]["recommended_scale"] == r["was"] == a.recommended_config.task.segment_speed_scales[4]
+    assert refined[2]["now"] < refined[2]["was"]  # the refinement lowers where it finds less
     for r in doc["refinements"]:
         assert r["now"] is None or (r["was"] is not None and r["now"] <= r["was"]), r
-    c = doc["segments"][0]["cases"]["A"]
-    assert c["status"] == "none-safe" and c["decided_by"] == "search"
-    assert doc["segments"][0]["recommended_scale"] is None
-    assert "NOT SAFE: segments [0] have no safe speed" in (out / "recommended.toml").read_text()
 
 
 def test_every_run_is_counted_once_and_the_verdicts_follow_the_runs(generated):

@@ -2,9 +2,13 @@
 safe, a segment searched again with the others at their recommended scales may find a lower highest safe
 scale; then that value, its TCP speed and the bound that limits it are what every output gives (assessment.json,
 segment_speeds.csv, report.md, report.html), with the round that decided it, and the first round's value only
-labelled as such. Unit: which round decides. End to end: the UR5e's pick-and-place without its return home, case
-B: its first recommendation (segment 4 at 0.7625, searched with the others at the scenario's 0.5) re-runs
-invalid (wrist 1 over its rated speed: segment 3 at full speed before it), and the refinement lowers it."""
+labelled as such; a refinement that finds more changes nothing. Unit: which round decides. End to end, on the
+UR5e's pick-and-place without its return home, case B, with synthetic runs (tests/synthetic_runs.py: the
+assessment's whole path, each run's contacts a formula of its scales), where segment 2's safe scale falls once
+segment 1 runs at its recommended 1.0, so the recommendation's re-run is over a limit and the refinement lowers
+segment 2, and segment 4's rises once segment 2 runs faster, which the refinement must not give. (The real run of
+that task no longer refines: its untouched segment 3 is not exercised and keeps the scenario's speed, so the re-run
+never drives it at the full speed that made segment 4 invalid; that run still gives the cycle time's sign.)"""
 
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ import dataclasses
 from html.parser import HTMLParser
 
 import pytest
+from synthetic_runs import synthetic
 
 import vphri_mj
 from vphri_mj import resolve
@@ -124,32 +129,44 @@ def md_rows(text: str, first: str) -> list[list[str]]:
     return rows
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="its premise is gone: segment 3, which no body part touches, is not-exercised "
-                   "now and keeps the scenario's 0.5, so the re-run no longer drives it at the full speed that made "
-                   "segment 4 invalid; the output invariant needs a fixture with a refinement that lowers a value")
-def test_a_refined_scale_is_what_every_output_gives(refined):
-    """Segment 4 lowered by the refinement: the CSV row, the JSON entry and both reports give the refinement's
-    value, its TCP speed and its own bound (not the first round's), and say that refinement 1 decided it; the
-    first round's value is kept only as first_round_highest_safe_scale / the round labelled "search"."""
-    out, doc, _ = refined
-    (r,) = doc["refinements"]
-    assert (r["round"], r["case"], r["segment"]) == (1, "B", 4) and r["now"] < r["was"]
-    assert r["now"] == doc["segments"][4]["recommended_scale"]
+@pytest.fixture(scope="module")
+def synthetic_refined(tmp_path_factory):
+    """ur5e_to_the_place in case B on synthetic runs (tests/synthetic_runs.py: segment 2's safe scale falls once
+    segment 1 runs faster; segment 4's rises once segment 2 does), to the default tolerance: (out, doc, a, cfg)."""
+    with pytest.MonkeyPatch.context() as mp:
+        synthetic(mp)
+        cfg = ur5e_to_the_place()
+        out, doc, a = write_assessment(cfg, tmp_path_factory.mktemp("assess-synthetic") / "out", cases=("B",))
+    return out, doc, a, cfg
+
+
+def test_a_refined_scale_is_what_every_output_gives(synthetic_refined):
+    """Segment 2 lowered by the refinement (searched again with segment 1 at its recommended 1.0, not the
+    scenario's 0.5): the CSV row, the JSON entry and both reports give the refinement's value, its TCP speed and its
+    own bound (not the first round's), and say that refinement 1 decided it; the first round's value is kept only
+    as first_round_highest_safe_scale / the round labelled "search". The other refinements of the round (segments
+    1 and 4, where the re-run also made contact) lowered nothing, and decide nothing."""
+    out, doc, _, cfg = synthetic_refined
+    assert [(r["round"], r["case"], r["segment"]) for r in doc["refinements"]] == [(1, "B", 1), (1, "B", 2),
+                                                                                   (1, "B", 4)]
+    (r,) = [r for r in doc["refinements"] if r["now"] != r["was"]]
+    assert r["segment"] == 2 and r["now"] < r["was"]
+    # the synthetic ratio s2 (1 + s1) / 1.2: safe to 0.8 with s1 = 0.5, to 0.6 with s1 = 1, each to the tolerance
+    assert r["was"] == pytest.approx(0.8, abs=A.TOL) and r["was"] <= 0.8
+    assert r["now"] == pytest.approx(0.6, abs=A.TOL) and r["now"] <= 0.6
+    assert r["others_at"] == [0.5, 1.0, r["was"], 0.5, doc["segments"][4]["recommended_scale"]]
+    assert r["now"] == doc["segments"][2]["recommended_scale"]
     rows = {(row["segment"], row["case"]): row for row in csv.DictReader((out / "segment_speeds.csv").open())}
-    row = rows["4", "B"]
-    # The value and the bound the CSV gives are the refinement's (before rounds.py: the first round's 0.7625 and
-    # its bound, wrist 1 at 1.40x, with the others at the scenario's 0.5).
+    row = rows["2", "B"]
     assert float(row["highest_safe_scale"]) == r["now"] and float(row["recommended_scale"]) == r["now"]
     assert row["bounded_by"] == r["bounded_by"]["reason"]
     assert r["highest_safe_scale"] == r["now"]
     assert row["decided_by"] == "refinement 1" and float(row["first_round_highest_safe_scale"]) == r["was"]
-    # The TCP speed is that of the refined scale (the desired motion's peak in segment 4).
-    seg = doc["segments"][4]
-    cfg = ur5e_to_the_place()
-    tcp = tcp_peaks_mm_s(A.at_scales(cfg, "B", (0.5, 0.5, 0.5, 0.5, r["now"])))[4]
+    # The TCP speed is that of the refined scale (the desired motion's peak in segment 2).
+    seg = doc["segments"][2]
+    tcp = tcp_peaks_mm_s(A.at_scales(cfg, "B", (0.5, 0.5, r["now"], 0.5, 0.5)))[2]
     assert float(row["tcp_speed_mm_s"]) == pytest.approx(tcp, rel=1e-12)
-    # The recommendation's is sampled over the recommended task (the others at 1.0, another time grid): to the
+    # The recommendation's is sampled over the recommended task (the others at theirs, another time grid): to the
     # 0.1 % assess.tcp_peaks_mm_s resolves a peak to.
     assert seg["recommended_tcp_speed_mm_s"] == pytest.approx(tcp, rel=1e-3)
     c = seg["cases"]["B"]
@@ -162,26 +179,41 @@ def test_a_refined_scale_is_what_every_output_gives(refined):
     assert {e["round"] for e in c["evaluations"]} == {"search", "refinement 1"}
     # Every other segment: decided by the search, the CSV's first round equal to its value.
     for (k, _), other in rows.items():
-        if k != "4":
+        if k != "2":
             assert other["decided_by"] == "search" and other["first_round_highest_safe_scale"] == \
                 other["highest_safe_scale"]
-    # report.md and report.html: the decision's row 4 (speed to set, scale, bounding case, body part, bound) and
-    # the per-case table's row (segment 4, case B) give the refinement's value and bound; the first round's bound
+    # report.md and report.html: the decision's row 2 (speed to set, scale, bounding case, body part, bound) and
+    # the per-case table's row (segment 2, case B) give the refinement's value and bound; the first round's bound
     # is nowhere.
     first_bound = c["rounds"][0]["bounded_by"]["reason"]
     assert first_bound != r["bounded_by"]["reason"]
     b = r["bounded_by"]
-    part = f"{b['body_part']} ({b['body_region']}, {b['mount']})" if b["body_part"] else "none: an invalid run"
-    decision = ["4", "w3\u00a0→\u00a0w4", "set", f"{seg['recommended_tcp_speed_mm_s']:.0f}", f"{r['now']:.3f}", "B",
+    part = f"{b['body_part']} ({b['body_region']}, {b['mount']})"
+    decision = ["2", "w1\u00a0→\u00a0w2", "set", f"{seg['recommended_tcp_speed_mm_s']:.0f}", f"{r['now']:.3f}", "B",
                 part, b["reason"]]
-    per_case = ["4", "B", "found", f"{r['now']:.4f}", f"{tcp:.0f}", b["reason"], "refinement 1", f"{r['was']:.4f}"]
+    per_case = ["2", "B", "found", f"{r['now']:.4f}", f"{tcp:.0f}", b["reason"], "refinement 1", f"{r['was']:.4f}"]
     md = (out / "report.md").read_text()
-    assert md_rows(md, "segment | move")[4] == decision
-    assert md_rows(md, "segment | case")[4] == per_case
+    assert md_rows(md, "segment | move")[2] == decision
+    assert md_rows(md, "segment | case")[2] == per_case
     html = (out / "report.html").read_text()
     rows = [row for t in html_tables(html) for row in t]
     assert decision in rows and per_case in rows
     assert first_bound not in md and first_bound not in html
+
+
+def test_a_refinement_that_finds_more_keeps_the_first_value(synthetic_refined):
+    """Segment 4's refinement, with segment 2 at its first recommendation (0.79), finds a higher safe scale
+    (the synthetic 1.5 s4 / (0.5 + s2): 0.85) than the first round (2/3 with segment 2 at 0.5): the value stays
+    the first round's, decided by the search, in the recommendation and in recommended.toml."""
+    out, doc, a, _ = synthetic_refined
+    (r,) = [r for r in doc["refinements"] if r["segment"] == 4]
+    assert r["highest_safe_scale"] > r["was"] == r["now"]
+    assert r["was"] == pytest.approx(2 / 3, abs=A.TOL) and r["was"] <= 2 / 3
+    c = doc["segments"][4]["cases"]["B"]
+    assert c["decided_by"] == "search" and c["highest_safe_scale"] == r["was"]
+    assert doc["segments"][4]["recommended_scale"] == r["was"] == a.recommended_config.task.segment_speed_scales[4]
+    for r in doc["refinements"]:  # no refinement raises a value
+        assert r["now"] is None or (r["was"] is not None and r["now"] <= r["was"]), r
 
 
 @pytest.mark.slow
