@@ -10,8 +10,8 @@ value, bound and round (the refinement's where it lowered one), and a screenshot
 scripts/report_screenshot.py).
 
 The first screen (A4's proportions) shows the decision table whole; no cell is wider than the page, on screen
-and printed on A4; and the assessment of the short task without body parts at every region, mount and position
-(144 generated parts, case A) stays under PAGES_144 screens (the bound's reasons at the constant)."""
+and printed on A4; and the body of the assessment of the short task without body parts at every region, mount and
+position (144 generated parts, case A) holds table rows that do not grow with the parts (BODY_ROWS)."""
 
 from __future__ import annotations
 
@@ -33,12 +33,13 @@ pytestmark = pytest.mark.slow
 #: position, and all 144); the refined UR5e task in B.
 CASES = {"own": ("A", "B"), "generated": ("A",), "refined": ("B",), "all-144": ("A",)}
 REGIONS = ("hand", "lower_arm")
-#: The 144-part report's height bound, in screens of A4's proportions (900 x 1273 px): one for the decision, one
-#: for what was assessed, the twelve region tables of two rows each (about three), the speeds per segment and
-#: case (one), the risk map and the worst episode (one), the assumptions (one), the appendix of folded texts and
-#: the provenance (two). Measured: 9.0 (11,492 px). Before the texts were folded and the regions tabled, the
-#: three-case report of the same kind was 19,704 px (15.5 screens), every row carrying a divergence's whole text.
-PAGES_144 = 10
+#: The tables of the report's body (before its appendices) hold, however many generated parts: a row per segment in
+#: the decision, the task and the speeds (3 x segments), one per case (the re-run), one per warning, one per position
+#: (what was assessed) and one per region and mount (the verdicts, each row the worst of its positions): the 144
+#: parts' detail is in the appendix and parts.csv. Before, the body held twelve region tables of six rows each and a
+#: row per segment and case (19,704 px in Chromium, 15.5 screens; 15,986 px with the tables per region; 7,124 px
+#: now, of which 1,350 the decision, docs/measurements.md).
+BODY_ROWS = "3 x segments + cases + warnings + positions + regions x mounts"
 #: A4's width less the print margins (210 - 2 x 14 mm, report.html's @page) [px] at CSS's 96 px/in.
 A4_TEXT_WIDTH = round((210 - 2 * 14) / 25.4 * 96)
 
@@ -94,11 +95,13 @@ def test_one_row_per_region_and_case(opened):
                                                        for c in doc["cases"]]
     else:
         regions = doc["generated_parts"]["regions"]
-        found = tables(page, "mount")
-        assert [cap.split(". ", 1)[1].split(" ")[0] for cap, _ in found] == regions
-        for _, rows in found:
-            assert [(r[0], r[1]) for r in rows] == [(m, c) for c in doc["cases"] for m in ("clamped", "transient")]
-            assert all("\u00a0/\u00a0" in cell for r in rows for cell in r[2:6])  # worst / limit, each criterion
+        mounts = ("clamped", "transient")
+        ((_, summary),) = tables(page, "region, mount")  # the body's: a row per region and mount, a column per case
+        assert [r[0] for r in summary] == [f"{g}, {m}" for g in regions for m in mounts]
+        assert all(r[1].startswith("F ") and "; p " in r[1] and len(r) == 2 + len(doc["cases"]) for r in summary)
+        ((_, rows),) = tables(page, "region")  # the appendix's: each criterion's worst value / its limit
+        assert [(r[0], r[1], r[2]) for r in rows] == [(g, m, c) for g in regions for c in doc["cases"] for m in mounts]
+        assert all("\u00a0/\u00a0" in cell for r in rows for cell in r[3:7])
 
 
 def _f(value, digits: int) -> str:
@@ -177,11 +180,26 @@ def test_no_cell_is_wider_than_the_page(opened):
         page.emulate_media(media="screen")
 
 
-def test_the_144_part_report_reads_on_a_few_pages(opened):
+BODY = ("(() => { const end = Array.from(document.querySelectorAll('h2')).find(h => "
+        "h.textContent.startsWith('Appendix')); return Array.from(document.querySelectorAll('table.data'))"
+        ".filter(t => !end || (t.compareDocumentPosition(end) & Node.DOCUMENT_POSITION_FOLLOWING))"
+        ".reduce((n, t) => n + t.tBodies[0].rows.length, 0); })()")
+
+
+def test_the_body_s_tables_do_not_grow_with_the_body_parts(opened):
+    """The body's table rows (BODY_ROWS), counted in the page: fixed by the task, the cases and Annex A's regions,
+    whatever the number of positions and parts (the 144-part report's body: 57 rows for 144 parts, where its twelve
+    region tables alone held 72)."""
     page, _, doc, *_ = opened
-    if doc["generated_parts"] is None or doc["generated_parts"]["count"] != 144:
-        pytest.skip("the bound is the 144-part report's")
-    assert page.evaluate("document.documentElement.scrollHeight") <= PAGES_144 * shot.VIEWPORT["height"]
+    if doc["generated_parts"] is None:
+        pytest.skip("the bound is the generated parts' report's")
+    g = doc["generated_parts"]
+    rows = page.evaluate(BODY)
+    bound = (3 * len(doc["segments"]) + len(doc["cases"]) + len(doc["warnings"]) + len(g["positions"])
+             + len(g["regions"]) * len(g["mounts"]))
+    assert 0 < rows <= bound
+    if g["count"] == 144:
+        assert rows < g["count"] / 2
 
 
 def test_a_screenshot_of_the_first_page(opened, tmp_path):

@@ -391,12 +391,15 @@ def test_ur5e_pick_place_segments_no_part_comes_near_are_not_exercised(ur5e_asse
 
     decision = rows_of("## Decision", "## What was assessed")  # Table 1: a row a segment, no speed where untested
     assert len(decision) == 2 and all("| not exercised | – | – |" in line for line in decision)
-    per_case = rows_of("## Speeds per segment and case", "## Risk map")  # one row per case of each
+    body = rows_of("## Speeds per segment and case", "## Risk map")  # a row a segment, a column a case
+    assert len(body) == 2 and all({c.strip() for c in line.strip().strip("|").split("|")[1:]} <=
+                                  {"not exercised", "not reached"} for line in body)
+    per_case = rows_of("## Appendix: speeds in detail", "## Appendix: the folded texts")  # a row per case of each
     assert len(per_case) == 2 * 3
     assert all(any(w in line for w in ("not-exercised", "not-reached")) for line in per_case)
     assert sum("not exercised: no body part touched in the segment" in line for line in per_case) >= 2 * 2
-    assert not any("whole bracket safe" in line or "no contact in the segment" in line
-                   for line in decision + per_case)
+    assert not any("whole bracket" in line or "no contact in the segment" in line
+                   for line in decision + body + per_case)
     assert "Not exercised: segments 0, 1, 2, 3, 6: no run of any case touched a body part in them" in md
     ((message, count),) = [w for w in a.warnings if "stability number" in w[0]]
     # every distinct run of the two cases with a rotor PD (B, B-physical) warns once, their re-runs included

@@ -53,7 +53,8 @@ def _cmd_assess(args) -> int:
     script = doc.get("recommended_script_run") or {}
     for case, v in script.items():
         print(f"  recommended.script as written, case {case}: {v['verdict']}")
-    print(f"wrote {out}/ (assessment.json, segment_speeds.csv, recommended.toml, "
+    print(f"wrote {out}/ (assessment.json, segment_speeds.csv, "
+          + ("parts.csv, " if doc.get("generated_parts") else "") + "recommended.toml, "
           + ("recommended.script, " if script else "") + "run.json, report.html, report.md)")
     return 0 if all(v["safe"] for v in (*doc["recommended_run"].values(), *script.values())) else 1
 

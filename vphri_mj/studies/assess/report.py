@@ -33,6 +33,7 @@ from .program import SCALE as PROGRAM_SCALE
 from .program import move_tables, program_task
 from .report_assessed import CANNOT_SEE, STANDARD, assessed_section, assumptions_section, limits_of
 from .report_decision import NOT_EXERCISED, Notes, decision_rows, decision_section
+from .report_summary import speed_header, speed_rows, summary_header, summary_rows
 from .search import evaluations_needed, grid_evaluations
 
 __all__ = ("CANNOT_SEE", "STANDARD", "build_report", "case_rows", "region_rows", "write_report")
@@ -139,16 +140,20 @@ CAPTION = ("each criterion's worst simulated value / its limit at the recommende
            "finding (within or OVER, the governing criterion, where), and the valid and invalid runs")
 
 
-def region_tables(a: Assessment, notes: Notes) -> tuple[Table, ...]:
-    """The verdict tables: one per region with generated body parts, else one for all the scenario's parts."""
-    rows = region_rows(a, notes)
-    formats = {"margin [-]": percent(0)}
+def region_table(a: Assessment, notes: Notes) -> Table:
+    """Each criterion's worst value per region (the scenario's parts: per body part), mount and case: in the body
+    for the scenario's own parts, in the appendix for generated ones (the body's table sums them up)."""
+    rows = tuple((g, *r) for g, rs in region_rows(a, notes).items() for r in rs)
+    header = ("region", *REGION_HEADER)
     if a.parts is None:
-        header = ("region", *REGION_HEADER)
-        return (Table(header, tuple((g, *r) for g, rs in rows.items() for r in rs), caption=f"Per body part and "
-                      f"case: {CAPTION}", formats=formats),)
-    return tuple(Table(REGION_HEADER, rs, caption=f"{g} (all {len(positions(a.parts))} positions)", formats=formats)
-                 for g, rs in rows.items())
+        return Table(header, rows, caption=f"Per body part and case: {CAPTION}", formats={"margin [-]": percent(0)})
+    keep = [k for k, h in enumerate(header) if h != "finding (where)"]  # the finding: the body's table
+    return Table(tuple(header[k] for k in keep), tuple(tuple(r[k] for k in keep) for r in rows),
+                 caption=f"Per region, mount and case, over all {len(positions(a.parts))} positions along the task: "
+                         "each criterion's worst simulated value / its limit at the recommended speeds (F: force, p: "
+                         "pressure; trans.: transient, q.-s.: quasi-static), the margin to the governing limit (1 - "
+                         "worst / limit), and the valid and invalid runs",
+                 formats={"margin [-]": percent(0)})
 
 
 def _reason(search, notes: Notes) -> str | None:
@@ -226,19 +231,79 @@ def _scope(a: Assessment) -> KeyValues:
         ("standard", "ISO/TS 15066:2016 Annex A (Assumptions)")))
 
 
+def verdicts_section(a: Assessment, notes: Notes) -> Section:
+    """The verdicts at the recommended speeds: per body part and case (the scenario's own parts), or, generated,
+    one row per region and mount with each case's worst finding (report_summary.summary_rows), the per-criterion
+    table in the appendix and each part's row in parts.csv."""
+    said = ("At the recommended speeds (recommended.toml, run once more in every case), per region both limits "
+            "of ISO/TS 15066 Annex A, force and pressure: the transient limit over a contact's first "
+            f"{TRANSIENT_S:g} s, the quasi-static one after it. A body part still clamped at the end of its run is "
+            "trapped: a finding whatever its peaks.")
+    if a.parts is None:
+        return Section("Verdicts per body part and case", (Paragraph(said), region_table(a, notes)))
+    n = len(positions(a.parts))
+    return Section("Verdicts per body region and mount", (
+        Paragraph(f"{said} One row per region and mount, over its {n} positions along the task: per case the worst "
+                  "finding (OVER or within, the ratio to the governing limit, which criterion, where), how many "
+                  "of its runs left the part trapped and how many were invalid (no verdict). Each criterion's "
+                  "worst value per mount and case is in the appendix (Verdicts in detail); every body part's, in "
+                  "parts.csv beside this report."),
+        Table(summary_header(a), summary_rows(a),
+              caption=f"Per region and mount, the worst of its {n} positions at the recommended speeds, per case: "
+                      "OVER or within, the ratio to the governing limit, which criterion, where along the path"),
+    ))
+
+
+def speeds_section(a: Assessment, notes: Notes) -> tuple[Section, Section]:
+    """The speeds: in the body, per segment each case's highest safe scale in a word, the cycle time (and a
+    program's moves); in the appendix, per segment and case the bound that limits it, the round that decided it
+    and the refinements."""
+    scenario_ct, recommended_ct = a.cycle_time_s
+    refined = refinement_rows(a, notes)
+    unsafe = recommended_ct is None or any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
+    none = (f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)" if a.not_safe else
+            "none: a segment has no safe speed (recommended.toml: NOT SAFE)")
+    body = Section("Speeds per segment and case", (
+        Paragraph(("Each segment is a move of the program, its speed a " + PROGRAM_SCALE if a.script is not None else
+                   "Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits")
+                  + f", searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
+                  f"most {evaluations_needed(a.lo, a.hi, a.tol)} runs a search, where a grid of the same resolution "
+                  f"takes {grid_evaluations(a.lo, a.hi, a.tol)}); {OTHERS_HELD}. The recommendation is "
+                  f"{RECOMMENDED_HOW} (Table 1). {a.runs} runs in all. The bound of each value, the round that "
+                  "decided it and the refinements: the appendix (Speeds in detail)."),
+        Table(speed_header(a), speed_rows(a),
+              caption="Per segment and case the highest safe scale and its peak TCP speed (the round that decided it "
+                      "where a refinement did), or why there is none"),
+        *move_tables(a),
+        KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
+                   ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),
+                   ("cycle time change, recommended - scenario [s] (negative: faster)",
+                    recommended_ct - scenario_ct if not unsafe else none)), caption="Cycle time"),
+    ))
+    detail = Section("Appendix: speeds in detail", (
+        Table(("segment", "case", "status", "highest safe scale [-]", "TCP [mm/s]", "bounded by", "decided by",
+               "first round's scale [-]"), case_rows(a, notes),
+              caption="Per segment and case the highest safe scale, its peak TCP speed and the bound that limits it, "
+                      "from the round that decided it; the first round's scale (the search, the others at the "
+                      "scenario's scales) only where a refinement replaced it",
+              formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
+                       "first round's scale [-]": fixed(4)}),
+        *((Table(("round", "case", "segment", "searched again (the others at their recommended scales)",
+                  "the value"), refined,
+                 caption="The refinements: a segment searched again where the recommendation's re-run was not safe"),)
+          if refined else ()),
+        *((p,) if (p := still_none(a)) else ()),
+    ))
+    return body, detail
+
+
 def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
+    """The report (module docstring): the body a reader signs, whose tables do not grow with the number of body
+    parts (report_summary), then the appendices with the detail."""
     gen = a.parts is not None
     notes = Notes()
     decision = decision_section(a, notes)
-    verdicts = Section("Verdicts per body region, mount and case", (
-        Paragraph("At the recommended speeds (recommended.toml, run once more in every case), per region both limits "
-                  "of ISO/TS 15066 Annex A, force and pressure: the transient limit over a contact's first "
-                  f"{TRANSIENT_S:g} s, the quasi-static one after it. A body part still clamped at the end of its "
-                  "run is trapped: a finding whatever its peaks."
-                  + (f" One table per region: {CAPTION}, over every position along the task and every generated "
-                     "part of the region and mount." if gen else "")),
-        *region_tables(a, notes),
-    ))
+    verdicts = verdicts_section(a, notes)
     figures = []
     for case, final in a.finals.items():
         w = final.worst
@@ -262,45 +327,17 @@ def build_report(a: Assessment, command: list[str], run_json: dict) -> Report:
         Image.of(risk_map(a), "Risk map at the recommended speeds: margin by body region and mount (rows) and "
                                 "position (columns), per case", alt="risk map of margins", name="risk-map"),
     ))
-    scenario_ct, recommended_ct = a.cycle_time_s
-    refined = refinement_rows(a, notes)
-    unsafe = recommended_ct is None or any(r[2] == "NOT SAFE" for r in decision_rows(a, Notes()))
-    none = (f"none: segments {list(a.not_safe)} have no safe speed (recommended.toml: NOT SAFE)" if a.not_safe else
-            "none: a segment has no safe speed (recommended.toml: NOT SAFE)")
-    speeds = Section("Speeds per segment and case", (
-        Paragraph(("Each segment is a move of the program, its speed a " + PROGRAM_SCALE if a.script is not None else
-                   "Each segment's speed is a fraction of the robot's rated joint speed and acceleration limits")
-                  + f", searched by bisection in [{a.lo:g}, {a.hi:g}] to a tolerance of {a.tol:g} (at "
-                  f"most {evaluations_needed(a.lo, a.hi, a.tol)} runs a search, where a grid of the same resolution "
-                  f"takes {grid_evaluations(a.lo, a.hi, a.tol)}); {OTHERS_HELD}. The recommendation is "
-                  f"{RECOMMENDED_HOW} (Table 1). {a.runs} runs in all."),
-        Table(("segment", "case", "status", "highest safe scale [-]", "TCP [mm/s]", "bounded by", "decided by",
-               "first round's scale [-]"), case_rows(a, notes),
-              caption="Per segment and case the highest safe scale, its peak TCP speed and the bound that limits it, "
-                      "from the round that decided it; the first round's scale (the search, the others at the "
-                      "scenario's scales) only where a refinement replaced it",
-              formats={"highest safe scale [-]": fixed(4), "TCP [mm/s]": fixed(0),
-                       "first round's scale [-]": fixed(4)}),
-        *((Table(("round", "case", "segment", "searched again (the others at their recommended scales)",
-                  "the value"), refined,
-                 caption="The refinements: a segment searched again where the recommendation's re-run was not safe"),)
-          if refined else ()),
-        *((p,) if (p := still_none(a)) else ()),
-        *move_tables(a),
-        KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
-                   ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),
-                   ("cycle time change, recommended - scenario [s] (negative: faster)",
-                    recommended_ct - scenario_ct if not unsafe else none)), caption="Cycle time"),
-    ))
-    forces = Section("The worst episodes", tuple(figures))
+    speeds, speeds_detail = speeds_section(a, notes)
+    forces = Section("Appendix: the worst episodes", tuple(figures))
+    detail = ((Section("Appendix: verdicts in detail", (region_table(a, notes),)),) if gen else ())
     reproduce = Section("Reproduce", (Preformatted(shlex.join(command), caption="The command that wrote this "
                                                                                 "report"),))
     prov = Section("Provenance", (KeyValues(tuple((k, v if not isinstance(v, (list, dict)) else json.dumps(v))
                                                   for k, v in run_json.items()), caption="run.json"),))
-    body = (decision, assessed_section(a), verdicts, speeds, risk, forces, assumptions_section(a))
+    body = (decision, assessed_section(a), verdicts, speeds, risk, assumptions_section(a))
     return Report(title=f"Collision assessment: {a.config.name}",
                   subtitle="vphri assess: the safe speed of every task segment, simulated (ISO/TS 15066 Annex A)",
-                  scope=_scope(a), sections=(*body, notes.section(), reproduce, prov))
+                  scope=_scope(a), sections=(*body, forces, speeds_detail, *detail, notes.section(), reproduce, prov))
 
 
 def write_report(directory: Path, a: Assessment, command: list[str], run_json: dict) -> list[Path]:

@@ -37,6 +37,7 @@ from .program import SCALE as PROGRAM_SCALE
 from .program import SCRIPT, move_cells, moves
 from .records import folded
 from .report import write_report
+from .report_summary import PART_COLUMNS, part_rows
 from .resume import RunStore
 from .search import evaluations_needed, grid_evaluations
 
@@ -181,6 +182,17 @@ def csv_text(a: Assessment) -> str:
     return buf.getvalue()
 
 
+def parts_csv(a: Assessment) -> str:
+    """parts.csv: one row per generated body part and case at the recommended speeds (report_summary.part_rows):
+    the per-part detail the report's tables sum up per region and mount."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(PART_COLUMNS)
+    for row in part_rows(a):
+        w.writerow([csv_cell(v) for v in row.values()])
+    return buf.getvalue()
+
+
 def recommended_toml(a: Assessment) -> str:
     """recommended.toml: the scenario at the recommended scales, said where a segment has none (a program's: the
     scenario running recommended.script, beside it)."""
@@ -210,6 +222,8 @@ def write(a: Assessment, tmp: Path, started: str, t0: float) -> dict:
     atomic_write_text(tmp / "assessment.json", json.dumps(doc, indent=2, default=str) + "\n")
     atomic_write_text(tmp / "segment_speeds.csv", csv_text(a))
     atomic_write_text(tmp / "recommended.toml", recommended_toml(a))
+    if a.parts is not None:
+        atomic_write_text(tmp / "parts.csv", parts_csv(a))
     if a.script is not None:
         atomic_write_text(tmp / SCRIPT, a.script)
     info = run_info(started, time.perf_counter() - t0, scenario=a.config.name, runs=a.runs)
