@@ -199,3 +199,30 @@ def test_forward_kinematics_in_threads_is_each_thread_s_own():
     for t in threads:
         t.join()
     assert wrong == [0] * len(qs)
+
+
+def test_parts_csv_and_the_region_table_give_each_part_at_the_recommendation(synthetic_generated):
+    """parts.csv: one row per generated part and case, its worst episode at the recommended speeds beside its
+    region's four limits; the body's verdict table one row per region and mount with that worst, the appendix's
+    each criterion's; the synthetic ratios at the recommendation (tests/synthetic_runs.py): the hand's in segment 2
+    s2 (1 + s1) / 1.2, the lower arm's in segment 4 1.5 s4 / (0.5 + s2)."""
+    import csv
+
+    from vphri_mj.human import iso
+
+    parts, (out, doc, a) = synthetic_generated
+    rows = list(csv.DictReader((out / "parts.csv").open()))
+    assert [(r["body_part"], r["case"]) for r in rows] == [(p.name, "B") for p in parts]
+    s = a.recommended_config.task.segment_speed_scales
+    want = {"hand": s[2] * (1 + s[1]) / 1.2, "lower_arm": 1.5 * s[4] / (0.5 + s[2])}
+    for r in rows:
+        assert float(r["ratio"]) == pytest.approx(want[r["body_region"]], rel=1e-12)
+        assert float(r["transient_limit_N"]) == iso.transient_limit_N(r["body_region"], "clamped")
+        assert float(r["transient_peak_N"]) == pytest.approx(float(r["ratio"]) * float(r["transient_limit_N"]))
+        assert (r["valid"], r["trapped"], r["governing_limit"]) == ("True", "False", "force transient")
+    md = (out / "report.md").read_text()
+    body = md.split("## Verdicts per body region and mount")[1].split("## Speeds per segment and case")[0]
+    for region in ("hand", "lower_arm"):
+        line = next(x for x in body.splitlines() if x.startswith(f"| {region.replace('_', chr(92) + '_')}, clamped |"))
+        assert f"| within {want[region]:.2f}\u00a0x F trans. at 0.5 |" in line
+    assert "parts.csv" in body and "## Appendix: verdicts in detail" in md

@@ -231,3 +231,39 @@ def test_the_assumptions_state_the_safety_system_with_per_joint_and_switched_off
     assert "joint_speed_limit_deg_s = 180, 180, 180, 360, 360, 360" in said
     assert "tcp_force_limit_N = 150" in said and "stopping_time_limit_ms = off" in said
     assert safety_said(resolve(vphri_mj.preset("paper-B")).config).startswith("off")  # the paper's idealised arm
+
+
+def test_the_speeds_per_segment_in_a_word():
+    """The body's speed table: a row per segment, a column per case: the scale (a bound below the bracket's top),
+    "whole bracket" where the top is safe, "not exercised" where no run touched a part, and where no scale is safe
+    whether the bottom of the bracket was OVER or invalid."""
+    from vphri_mj.studies.assess.report_summary import speed_header, speed_rows
+
+    a = synthetic()
+    assert speed_header(a) == ("segment", "case A: scale [-] (TCP)", "case B: scale [-] (TCP)")
+    assert speed_rows(a) == ((0, "0.600", "not exercised"), (1, "not exercised", "not exercised"),
+                             (2, "1.000, whole bracket", "no safe scale (invalid at 0.05)"))
+
+
+def _worst(name, ratio=None, valid=True, crit="force transient", position="0.5 along"):
+    ep = None if ratio is None else {**HAND_EPISODE, "ratio": ratio, "governing_limit": crit}
+    return AS.WorstEpisode(name, "wall", "hand", "clamped", position, 0.5, valid, "" if valid else "diverged",
+                           None if not valid else (ratio is None or ratio <= 1.0), ep)
+
+
+def test_a_region_s_worst_finding_names_trapped_and_invalid_runs_and_reads_true():
+    """One cell of the body's verdict table: the worst of a region and mount's parts, OVER or within with the
+    ratio printed to the digits that keep it on its side of 1 (1.004 is OVER, never "OVER 1.00"), the criterion and
+    where; the runs that left a part trapped and those that were invalid, counted; untouched parts untested."""
+    from vphri_mj.studies.assess.report_summary import finding, reads
+
+    assert (reads(1.004), reads(0.9996), reads(1.0000004), reads(0.62)) == ("1.004", "1.00", "1.0000004", "0.62")
+    assert float(reads(1 + 1e-12)) > 1.0
+    ws = [_worst("a", 0.5), _worst("b", 1.004, crit="force quasi-static", position="0.7 along"), _worst("c"),
+          _worst("d", valid=False)]
+    assert finding(ws, {"a"}) == "TRAPPED 1/4; OVER 1.004\u00a0x F q.-s. at 0.7; 1/4 invalid"
+    assert finding(ws[:1], set()) == "within 0.50\u00a0x F trans. at 0.5"
+    assert finding([_worst("f", 2.9, crit="no transient contact")], set()) == \
+        "OVER 2.90\u00a0x no contact permitted at 0.5"
+    assert finding([_worst("c")], set()) == "not touched (untested)"
+    assert finding([_worst("d", valid=False)], {"d"}) == "no valid run; 1/1 invalid"

@@ -56,7 +56,7 @@ def finding(ws: list[WorstEpisode], trapped: set[str]) -> str:
         said = "not touched (untested)"
     else:
         said = "no valid run"
-    k = sum(w.body_part in trapped for w in ws)
+    k = sum(w.valid and w.body_part in trapped for w in ws)  # an invalid run is no verdict, trapped or not
     bad = len(ws) - len(valid)
     return "; ".join(([f"TRAPPED {k}/{len(ws)}"] if k else []) + [said] + ([f"{bad}/{len(ws)} invalid"] if bad else []))
 
