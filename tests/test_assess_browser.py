@@ -117,6 +117,13 @@ def test_the_speed_tables_give_the_decided_values(opened):
     per_case = next(rows for cap, rows in tables(page, "segment")[1:] if "Per segment and case" in cap)
     rows = [(seg, case, c) for seg in doc["segments"] for case, c in seg["cases"].items()]
     assert len(per_case) == len(rows)
+    brief = next(rows for cap, rows in tables(page, "segment")[1:] if cap.split(". ", 1)[1].startswith("Each segment"))
+    words = {"not-exercised": "not exercised", "not-reached": "not reached"}
+    for got, seg in zip(brief, doc["segments"], strict=True):  # the body's: a row a segment, a column a case
+        for cell, c in zip(got[1:], seg["cases"].values(), strict=True):
+            want = (words.get(c["status"]) or ("no safe scale" if c["highest_safe_scale"] is None else
+                                                f"{c['highest_safe_scale']:.3f} ({c['tcp_speed_mm_s']:.0f} mm/s)"))
+            assert cell.startswith(want) and (c["decided_by"] == "search") == (c["decided_by"] not in cell)
     for got, (seg, case, c) in zip(per_case, rows, strict=True):
         b = c["bounded_by"]
         bound = (b["reason"] if b else c["summary"] if c["status"] in ("not-reached", "not-exercised") else

@@ -272,8 +272,8 @@ def speeds_section(a: Assessment, notes: Notes) -> tuple[Section, Section]:
                   f"{RECOMMENDED_HOW} (Table 1). {a.runs} runs in all. The bound of each value, the round that "
                   "decided it and the refinements: the appendix (Speeds in detail)."),
         Table(speed_header(a), speed_rows(a),
-              caption="Per segment and case the highest safe scale and its peak TCP speed (the round that decided it "
-                      "where a refinement did), or why there is none"),
+              caption="Each segment's highest safe scale in each case and its peak TCP speed (the round that decided "
+                      "it where a refinement did), or why there is none"),
         *move_tables(a),
         KeyValues((("cycle time at the scenario's speeds [s]", scenario_ct),
                    ("cycle time at the recommended speeds [s]", recommended_ct if not unsafe else none),

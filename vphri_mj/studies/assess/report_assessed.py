@@ -52,19 +52,18 @@ def _nums(v, fmt: str = "{:g}") -> str:
 
 def part_rows(a: Assessment) -> tuple[tuple, ...]:
     """Every body part: name, region, mount, centre [mm], orientation [rad], half extents [mm]. Generated parts:
-    one row per position (every region and mount stands there, the scenario's [wall] box)."""
+    one row per position: its label, centre, orientation and half extents (every region and mount stands there in
+    turn, the scenario's [wall] box)."""
     cfg = a.config
     if a.parts is None:
         return tuple((n, p.body_region, p.mount, _mm(p.pos), _nums(p.euler, "{:.3g}"), _mm(p.size))
                      for n, p in cfg.body_parts)
     rows, seen = [], set()
-    regions = len({p.body_region for p in a.parts})
-    mounts = " and ".join(dict.fromkeys(p.mount for p in a.parts))
-    for p in a.parts:
+    for p in a.parts:  # every region and mount stands there in turn (the table's caption says which)
         if p.position in seen:
             continue
         seen.add(p.position)
-        rows.append((p.position, f"all {regions}", mounts, _mm(p.pos), _nums(p.euler, "{:.3g}"), _mm(cfg.wall.size)))
+        rows.append((p.position, _mm(p.pos), _nums(p.euler, "{:.3g}"), _mm(cfg.wall.size)))
     return tuple(rows)
 
 
@@ -104,9 +103,11 @@ def assessed_section(a: Assessment) -> Section:
         what = "The scenario's own body parts, all in one run per case."
     return Section("What was assessed", (
         Paragraph(what),
-        Table(("body part" if not gen else "position", "region", "mount", "centre x, y, z [mm]",
-               "orientation (MuJoCo xyz Euler) [rad]", "half extents [mm]"), part_rows(a),
-              caption="The body parts, in the robot's base frame"),
+        Table((("body part", "region", "mount") if not gen else ("position",)) + (
+               "centre x, y, z [mm]", "orientation (MuJoCo xyz Euler) [rad]", "half extents [mm]"), part_rows(a),
+              caption="The body parts, in the robot's base frame" + (
+                  f": at each position every one of the {len({p.body_region for p in a.parts})} regions, "
+                  + " and ".join(dict.fromkeys(p.mount for p in a.parts)) + ", in turn" if gen else "")),
         Table(("segment", "move", "target x, y, z [mm]", "duration at the scenario's speed [s]",
                "scenario scale [-]", "scenario peak TCP [mm/s]"), task_rows(a),
               caption=(f"The task: the program {cfg.task.program}, each move a segment" if is_program(cfg) else
