@@ -2,17 +2,19 @@
 document model of vphri_mj.report.document from the assessment (assessment.Assessment: its searches, rounds,
 and the re-run of recommended.toml in every case with the worst episode's series).
 
-Sections: the scope; the decision, on the first page (report_decision.py: per segment the speed to set, which
-case and body part bound it, the segments not exercised, the re-run per case with any trapped body part, the
-warnings); what was assessed (report_assessed.py: the body parts, the task, the flange path with the parts on
-it); per body region, mount and case both limits, transient and quasi-static, of force and pressure beside the
-worst simulated value of each at the recommended speeds, the margin, the governing criterion and the finding
-(one table per region with generated body parts); the recommended speed per segment, the highest safe speed per
-segment and case with the bound that limits it and the round that decided it (studies/assess/rounds.py), the
-refinements and the change of the cycle time; the risk map and the worst episodes' force and pressure over time
-with both limits (studies/assess/figures.py); the assumptions (every input that shapes the verdict); the
-appendix of the texts folded out of the tables (report_decision.Notes); the command that reproduces the report;
-provenance.
+The body, whose tables do not grow with the number of body parts (report_summary.py): the scope; the decision,
+on the first page (report_decision.py: per segment the speed to set, which case and body part bound it, the
+segments not exercised, the re-run per case with any trapped body part, the warnings); what was assessed
+(report_assessed.py: the body parts, the task, the flange path with the parts on it); the verdicts at the
+recommended speeds (the scenario's own parts: per part, mount and case both limits, transient and quasi-static,
+of force and pressure beside the worst simulated value of each, the margin, the governing criterion and the
+finding; generated parts: one row per region and mount with its limits and each case's worst finding); per
+segment each case's highest safe scale in a word and the cycle time; the risk map (studies/assess/figures.py);
+the assumptions (every input that shapes the verdict). The appendices: the worst episodes' force and pressure
+over time with both limits; per segment and case the bound that limits each value and the round that decided it
+(studies/assess/rounds.py), and the refinements; with generated parts, each criterion per region, mount and
+case (each part's in parts.csv, write.py); the texts folded out of the tables (report_decision.Notes); the
+command that reproduces the report; provenance.
 """
 
 from __future__ import annotations
