@@ -8,6 +8,7 @@ limits under labels of their own."""
 from __future__ import annotations
 
 import dataclasses
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -267,3 +268,20 @@ def test_a_region_s_worst_finding_names_trapped_and_invalid_runs_and_reads_true(
         "OVER 2.90\u00a0x no contact permitted at 0.5"
     assert finding([_worst("c")], set()) == "not touched (untested)"
     assert finding([_worst("d", valid=False)], {"d"}) == "no valid run; 1/1 invalid"
+
+
+def test_the_worst_episode_title_stays_inside_the_figure():
+    """A free face's episode: its reason (no transient contact permitted, ISO/TS 15066 Annex A) is a long line;
+    drawn, the title's box lies inside the figure's (it ran off its right edge when not folded)."""
+    t = np.arange(1.0, 3.0, 0.001)
+    series = AS.Series(t, np.where(t > 1.3, 60.0, 0.0), np.where(t > 1.3, 20.0, 0.0))
+    face = {"start_s": 1.3, "end_s": 1.6, "kind": "transient", "transient_peak_N": 60.0, "transient_limit_N": 0.0,
+            "peak_force_N": 60.0, "limit_N": 0.0, "within": False, "ratio": math.inf, "contact_permitted": False,
+            "governing_limit": "force transient",
+            "reason": "ISO/TS 15066 permits no transient contact with the face (free): any contact is over the limit"}
+    fig = worst_figure("B", series, face, "generated_face_free_12", "face", "free", 0)
+    fig.canvas.draw()
+    box = fig.axes[0].title.get_window_extent()
+    page = fig.bbox
+    assert page.x0 <= box.x0 and box.x1 <= page.x1, (box, page)
+    assert "no transient contact with the face" in fig.axes[0].get_title().replace("\n", " ")

@@ -7,6 +7,7 @@ contact force and pressure over time with both limits drawn (transient and quasi
 from __future__ import annotations
 
 import math
+import textwrap
 
 import mujoco
 import numpy as np
@@ -20,6 +21,8 @@ from ...robots.motion import flange_path, segments
 from ...run.scene import euler_to_quat
 from .assessment import Assessment, Series, WorstEpisode
 from .program import move_spans
+
+TITLE_CHARS = 100  # [characters] a figure title's line at fontsize 9 on a 7 in wide figure (about 110 fit)
 
 #: The margin's colour scale [-]: 1 - worst value / its limit, from -1 (twice the limit) to 1 (no force);
 #: red below 0 (over the limit), green above.
@@ -138,8 +141,10 @@ def worst_figure(case: str, series: Series, ep: dict, label: str, region: str | 
     why = (f"{ep['reason']}" if banned and ep.get("reason") else
            f"{ep.get('governing_limit')} governs, at {ep['ratio']:.2f} x its limit")
     where = f" ({region}, {mount})" if region else ""
-    top.set_title(f"{episode_title(case, ep, label + where, index)}\n{why}; grey line: end of the transient phase",
-                  fontsize=9)
+    # the reason folded at TITLE_CHARS so that a long one (a free face: no transient contact permitted) stays
+    # inside the figure's width instead of running off it
+    said = textwrap.fill(f"{why}; grey line: end of the transient phase", TITLE_CHARS)
+    top.set_title(f"{episode_title(case, ep, label + where, index)}\n{said}", fontsize=9)
     top.legend(fontsize=7, loc="upper right")
     low.plot(t[m], np.asarray(series.pressure_N_per_cm2)[m], color="#2a7f62", lw=1.4, label="peak pressure")
     low.set_ylabel("pressure [N/cm²]")
