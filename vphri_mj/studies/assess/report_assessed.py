@@ -97,7 +97,8 @@ def assessed_section(a: Assessment) -> Section:
     cfg = a.config
     gen = a.parts is not None
     if gen:
-        what = (f"No body parts in the scenario: {len(a.parts)} generated, {GENERATED_HOW}. Each position below "
+        how = GENERATED_HOW.removeprefix("the scenario has no body parts: ")
+        what = (f"No body parts in the scenario: {len(a.parts)} generated, {how}. Each position below "
                 f"holds every region and mount in turn, one run each.")
     else:
         what = "The scenario's own body parts, all in one run per case."
