@@ -23,8 +23,11 @@ waypoint. The arm comes down onto the back of the hand as it places the part, an
 until the freeze: the pick-and-place cell's pinch. Of HAND_TOPS, from the highest, the first at
 which the arm's collision geoms touch the hand during the descent to place (along the desired
 motion) and both cases are valid runs (vphri_mj/analysis/validity.py's rules, scripts/measure_validity.py;
-docs/design-notes.md, "Valid runs only: drive limits and the presets"). The first touch along the
-desired motion is printed and written into the preset's comments.
+docs/design-notes.md, "Valid runs only: drive limits and the presets"), judged without the robot's
+safety system (the rated-speed rule over the whole run, as the presets were designed: a placement that
+needs no stop to be valid). The first touch along the desired motion is printed and written into the
+preset's comments. The presets written run the safety system (`[safety] enabled = true`, the factory
+limits, Category 0: docs/design-notes.md, "The shipped presets: which run the safety system").
 
 Why not the transfer (the presets before the validity rules): a hand standing across the transfer, hit
 head-on at its full speed, gives no valid case B run on any of the five robots at any placement of
@@ -42,6 +45,10 @@ of the task's desired motion), the PD gains the UR3's (paper-B) on the UR3 and d
 
     python scripts/design_pick_place.py ur3           # print the task, the hand and its first touch
     python scripts/design_pick_place.py --write       # write vphri_mj/presets/<robot>-pick-place-{A,B}.toml
+
+Every motion is computed on the resolved scenario (scenario.resolve: the task's IK and segment times), as
+the simulation runs it. tests/test_design_pick_place.py checks that the script still writes the shipped
+presets.
 """
 
 from __future__ import annotations
@@ -64,6 +71,7 @@ from vphri_mj.robots.registry import robot
 from vphri_mj.run.walls import arm_collision_geoms, place_wall
 from vphri_mj.scenario import config as C
 from vphri_mj.scenario import parts
+from vphri_mj.scenario.resolve import resolve
 from vphri_mj.sim.joint import case_armature
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling script measure_validity.py
@@ -109,14 +117,17 @@ def task(name: str) -> C.TaskConfig:
 
 
 def scenario(name: str, case: str = "A", wall: parts.WallConfig | None = None, **joint) -> C.ScenarioConfig:
-    return C.ScenarioConfig(
+    """The task's scenario, resolved (scenario.resolve: the task's IK and segment times solved, the robot's
+    armature and the derived gains written in), which robots.motion's path, segments and flange_path need.
+    Without the robot's safety system: the hand's placement is judged without it (place_hand)."""
+    return resolve(C.ScenarioConfig(
         name=f"{name}-pick-place-{case}", case=case, timestep=0.001, task=task(name),
         robot=C.RobotConfig(model=name), joint=C.JointConfig(law="paper", **joint),
         controller=C.ControllerConfig(kp=UR3_DEFAULTS["controller.kp"], kd=UR3_DEFAULTS["controller.kd"])
         if name == "ur3" else C.ControllerConfig(),
         wall=wall or parts.WallConfig(enabled=False),
         detection=C.DetectionConfig(threshold=0.2, mapping="abs", reaction="freeze", release_hold=0.2),
-        sensors=C.SensorConfig(resolution=2.3968e-05))
+        sensors=C.SensorConfig(resolution=2.3968e-05))).config
 
 
 def hand(name: str, top: float) -> parts.WallConfig:
@@ -242,7 +253,8 @@ def preset_toml(name: str, case: str, wall: parts.WallConfig, touch: tuple[float
         "",
         "[controller]",
         *(["# paper-B's gains (the UR3)."] if name == "ur3" else
-          ["# Derived: a critically damped 40 rad/s mode on each joint's inertia at home (robots.derive.pd_gains)."]),
+          ["# Derived: a critically damped 40 rad/s mode on each joint's inertia at home "
+           "(vphri_mj.robots.derive.pd_gains)."]),
         f"kp = {_vec(ct.kp)}   # [Nm/rad]",
         f"kd = {_vec(ct.kd)}   # [Nm s/rad]",
         "feedforward = true",
