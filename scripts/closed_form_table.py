@@ -3,7 +3,7 @@ mount and case, at two timesteps: the table of docs/standard-notes.md ("Beyond t
 
 The paper scenario (paper-A / paper-B) with a hand-sized box (18 x 9 x 4 cm) where the paper's wall
 face was, undamped tissue (wall.damping = 0), each region's spring constant and effective mass. For a
-transient part also the holding spring's and damper's force at the impact peak (bodies.hold_gains),
+transient part also the holding spring's and damper's force at the impact peak (WallConfig.hold_gains),
 and the ratio once more with the hold undamped (wall.hold_damping_ratio = 0): what the damper adds.
 
     python scripts/closed_form_table.py
@@ -16,7 +16,6 @@ import math
 import numpy as np
 
 import vphri_mj
-from vphri_mj.run import scene as bodies
 from vphri_mj.scenario.toml import load_scenario
 
 #: The paper scenario's first contact on the wall's face, and the outward normal there (paper-B).
@@ -31,7 +30,7 @@ ROWS = [("hand", "transient"), ("lower_arm", "transient"), ("upper_arm", "transi
 def hold_at_peak(cfg, r) -> tuple[float, float]:
     """The holding spring's and damper's force [N] on a transient part at its first impact peak, from
     the record: k_h |x - x0| and c_h |x'| (central difference of the part's recorded centre)."""
-    k_h, c_h = bodies.hold_gains(cfg.wall)
+    k_h, c_h = cfg.wall.hold_gains
     x, f = r["wall_position"], r["wall_force_norm"]
     first = int(np.flatnonzero(f > 0)[0])
     end = first + int(np.flatnonzero(f[first:] <= 0)[0])

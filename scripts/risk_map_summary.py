@@ -20,6 +20,14 @@ def _value(entry: dict) -> float:
     return float(entry["highest_safe_speed_scale"]) if entry["highest_safe_speed_scale"] else 0.0
 
 
+def _within(entry: dict) -> bool:
+    """The verdict of the run at the base's own speed: within the limits in every contact episode (the verdict's
+    words, result.verdict: "within the limits; closest: ..." or "OVER the limits..."). Not the peak against the
+    transient limit and the final force against the quasi-static one: an episode longer than 0.5 s is judged
+    quasi-static, so a peak within 280 N can be OVER 140 N (studies.sweep.tables.within_limits)."""
+    return entry["verdict"].startswith("within the limits")
+
+
 def _reasons(entries: list[dict]) -> Counter:
     """Invalid runs by rule, from the entries' invalid_reasons ("joint speed 3, diverged 1")."""
     out: Counter = Counter()
@@ -59,8 +67,7 @@ def main() -> None:
             runs = sum(int(e["runs"]) for e in es)
             invalid = sum(int(e["invalid_runs"]) for e in es)
             safe = [e for e in es if e["highest_safe_speed_scale"]]
-            own = [e for e in es if e["valid"] == "True" and e["peak_within_transient_limit"] == "True"
-                   and e["final_within_quasi_static_limit"] == "True"]
+            own = [e for e in es if e["valid"] == "True" and _within(e)]
             no_verdict = sum(e["valid"] != "True" for e in es)
             capped = sum(e["capped_by"].startswith("invalid") for e in es)
             unsafe = sum(not e["highest_safe_speed_scale"] and not e["capped_by"].startswith("invalid") for e in es)

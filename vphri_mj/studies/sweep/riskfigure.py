@@ -134,8 +134,8 @@ def figure(entries: list[dict], path_xyz: np.ndarray, name: str, base: str, vmax
         from matplotlib.cm import ScalarMappable
 
         scatter = ScalarMappable(norm=norm, cmap=CMAP)
-    fig.colorbar(scatter, ax=axes, label="highest safe speed scaling [1], valid runs only (ISO/TS 15066: peak "
-                 "within transient, final within quasi-static)", shrink=0.6)
+    fig.colorbar(scatter, ax=axes, label="highest safe speed scaling [1], valid runs only (ISO/TS 15066: every "
+                 "contact episode within its limits)", shrink=0.6)
     handles = [Line2D([], [], color=palette.CONTACT, lw=1.5, label="flange path of the task"),
                Line2D([], [], color=palette.CONTACT, marker="s", ls="none", label="task start"),
                Line2D([], [], color=palette.REFERENCE, marker="P", ls="none",
