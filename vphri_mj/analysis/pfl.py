@@ -34,7 +34,7 @@ from ..robots.program.task import flange_point
 from ..robots.registry import robot
 from ..robots.task import task_payload, task_tcp
 from ..sim.mjc import address
-from ..sim.speeds import site_speeds
+from ..sim.speeds import peak_speed, reach_bounds, site_speeds
 from .contact_pressure import pressure_speed
 
 
@@ -78,15 +78,12 @@ def robot_mass(cfg) -> RobotMass:
     return RobotMass(r.name, arm, carried, float(cfg.robot.payload_kg))
 
 
-def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
-    """|J_site(q) qd| of the flange site [m/s] for each row of joint angles q and speeds qd (rows, n),
-    in the robot's joint order; None for a robot without a flange site. The Jacobian is mj_jacSite's
-    (mj_jac at the site's position, after mj_kinematics and mj_comPos), evaluated by a compiled loop
-    over the rows (site_speeds): in Python the same loop cost half as much as the run it reads."""
+def _flange_model(cfg):
+    """(model, Kinematics) whose site is the TCP whose speed is reported (the flange site, or a program's set_tcp
+    on a copy); None for a robot without a flange site."""
     r = _robot(cfg)
     if r.flange_site is None:
         return None
-
     kin = kinematics(r)
     model = kin.model
     tcp = task_tcp(getattr(cfg, "task", None))
@@ -94,14 +91,36 @@ def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
         model = copy.deepcopy(model)
         model.site_pos[kin.site] = flange_point(r, tcp.position)[1]
         model.site_sameframe[kin.site] = 0  # its frame no longer its body's (MuJoCo would not read site_pos)
+    return model, kin
+
+
+def _speeds_of(model, kin, q: np.ndarray, qd: np.ndarray):
+    """rows -> |J_site(q[rows]) qd[rows]| by the compiled loop (site_speeds), on one MjData."""
     data = mujoco.MjData(model)
+    args = (address(model), address(data), data.qpos, np.asarray(kin.qpos_idx, np.int64),
+            np.asarray(kin.dof_idx, np.int64), int(model.site_bodyid[kin.site]), data.site_xpos, int(kin.site))
+    jac, point = np.zeros((3, model.nv)), np.zeros(3)
+
+    def speeds(rows) -> np.ndarray:
+        out = np.empty(len(rows))
+        site_speeds(*args, np.ascontiguousarray(q[rows]), np.ascontiguousarray(qd[rows]), jac, point, out)
+        return out
+
+    return speeds
+
+
+def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
+    """|J_site(q) qd| of the flange site [m/s] for each row of joint angles q and speeds qd (rows, n),
+    in the robot's joint order; None for a robot without a flange site. The Jacobian is mj_jacSite's
+    (mj_jac at the site's position, after mj_kinematics and mj_comPos), evaluated by a compiled loop
+    over the rows (site_speeds): in Python the same loop cost half as much as the run it reads."""
+    found = _flange_model(cfg)
+    if found is None:
+        return None
+    model, kin = found
     q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(kin.qpos_idx))
     qd = np.ascontiguousarray(qd, dtype=float).reshape(q.shape)
-    out = np.empty(q.shape[0])
-    site_speeds(address(model), address(data), data.qpos, np.asarray(kin.qpos_idx, np.int64),
-                   np.asarray(kin.dof_idx, np.int64), int(model.site_bodyid[kin.site]), data.site_xpos, int(kin.site),
-                   q, qd, np.zeros((3, model.nv)), np.zeros(3), out)
-    return out
+    return _speeds_of(model, kin, q, qd)(np.arange(q.shape[0]))
 
 
 def _mm(v) -> float | None:
@@ -110,19 +129,27 @@ def _mm(v) -> float | None:
 
 def tcp_speeds(cfg, rec, parts: list[dict]) -> tuple[dict, list[float | None]]:
     """({tcp_speed_at_contact_mm_s, peak_tcp_speed_mm_s} of the run, each part's TCP speed at its first
-    contact [mm/s]); None where there is no contact or no flange site."""
-    speed = flange_speeds(cfg, np.asarray(rec["q"]), np.asarray(rec["qd"])) if rec["t"].size else None
-    if speed is None:
+    contact [mm/s]); None where there is no contact or no flange site. The speed is computed at the rows these
+    read and, for the peak, at the rows that could hold it (sim.speeds.peak_speed: the same value as the
+    maximum over every row's flange_speeds, bit for bit)."""
+    found = _flange_model(cfg) if rec["t"].size else None
+    if found is None:
         return {"tcp_speed_at_contact_mm_s": None, "peak_tcp_speed_mm_s": None}, [None] * len(parts)
+    model, kin = found
+    n = len(kin.qpos_idx)
+    q = np.ascontiguousarray(rec["q"], dtype=float).reshape(-1, n)
+    qd = np.ascontiguousarray(rec["qd"], dtype=float).reshape(q.shape)
+    speeds = _speeds_of(model, kin, q, qd)
     t = np.asarray(rec["t"])
     touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0)
-    run = {"tcp_speed_at_contact_mm_s": _mm(speed[touching[0]]) if touching.size else None,
-           "peak_tcp_speed_mm_s": _mm(speed.max())}
-    at = []
-    for p in parts:
-        t0 = p.get("first_contact_time_s")
-        at.append(None if t0 is None else _mm(speed[min(int(np.searchsorted(t, t0 - 1e-12)), t.size - 1)]))
-    return run, at
+    rows = [min(int(np.searchsorted(t, p["first_contact_time_s"] - 1e-12)), t.size - 1)
+            if p.get("first_contact_time_s") is not None else None for p in parts]
+    wanted = ([int(touching[0])] if touching.size else []) + [k for k in rows if k is not None]
+    at_row = dict(zip(wanted, speeds(np.array(wanted, np.int64)).tolist(), strict=True)) if wanted else {}
+    peak = peak_speed(speeds, q, qd, reach_bounds(model, kin.joint_ids, kin.site))
+    run = {"tcp_speed_at_contact_mm_s": _mm(at_row[int(touching[0])]) if touching.size else None,
+           "peak_tcp_speed_mm_s": _mm(peak)}
+    return run, [None if k is None else _mm(at_row[k]) for k in rows]
 
 
 def summary(cfg, rec, parts: list[dict], pressure: dict | None = None) -> dict:

@@ -55,3 +55,51 @@ def site_positions(mp, dp, qpos, qpos_idx, site_xpos, site, q, q_bits, out):
         mj_kinematics(mp, dp)
         for i in range(3):
             out[k, i] = site_xpos[site, i]
+
+
+#: The bound's margin over round-off (relative, and absolute [m/s]): the compiled speed of a row is |J qd| to
+#: within about 1e-15 of its terms, far inside these.
+BOUND_REL, BOUND_ABS = 1e-9, 1e-12
+
+
+def reach_bounds(model, joint_ids, site: int) -> np.ndarray | None:
+    """Per joint, an upper bound r_j [m] on the distance from its anchor to the site in every configuration, so
+    that a row's site speed is at most sum_j r_j |qd_j| (a hinge's column of the point Jacobian is axis x (p -
+    anchor), its length at most |p - anchor|). Along the chain from the joint's body down to the site's body the
+    offsets are rigid in their parents' frames and a rotation keeps lengths: r_j = |jnt_pos_j| + each lower body's
+    |body_pos| and 2 |jnt_pos| of its hinge + |site_pos|; 0 for a joint the site's body does not descend from.
+    None (no bound) when a body on the chain has a joint that is not a hinge, or more than one."""
+    site_body = int(model.site_bodyid[site])
+    chain = [site_body]
+    while chain[-1] != 0:
+        chain.append(int(model.body_parentid[chain[-1]]))
+    for b in chain:
+        n = int(model.body_jntnum[b])
+        if n > 1 or (n == 1 and int(model.jnt_type[model.body_jntadr[b]]) != 3):  # mjJNT_HINGE
+            return None
+    below = float(np.linalg.norm(model.site_pos[site]))  # from the site's body's origin to the site
+    reach = {}
+    for b in chain[:-1]:  # from the site's body up: `below` bounds |site - origin of b| (b's joint applied)
+        if int(model.body_jntnum[b]):
+            j = int(model.body_jntadr[b])
+            jp = float(np.linalg.norm(model.jnt_pos[j]))
+            reach[j] = jp + below  # anchor -> b's origin -> the site
+            below += 2.0 * jp  # b's origin turns about the anchor: it moves at most 2 |jnt_pos| from its rest
+        below += float(np.linalg.norm(model.body_pos[b]))
+    return np.array([reach.get(int(j), 0.0) for j in joint_ids])
+
+
+def peak_speed(speeds, q: np.ndarray, qd: np.ndarray, reach: np.ndarray | None) -> float:
+    """max_k |J(q_k) qd_k| over the rows, with `speeds(rows)` the compiled site speeds of some rows: computed only
+    for the rows whose bound sum_j reach_j |qd_kj| (reach_bounds) reaches the speed of the fastest-bounded rows
+    (the others cannot hold the peak), so the same value as the maximum over every row, bit for bit (each row's
+    speed is computed alone, from its own q and qd). Without a bound, or with a non-finite speed, every row."""
+    n = q.shape[0]
+    bound = np.abs(qd) @ reach if reach is not None else None
+    if bound is None or n <= 64 or not (np.all(np.isfinite(bound)) and np.all(np.isfinite(q))):
+        return float(speeds(np.arange(n)).max())
+    bound = bound * (1.0 + BOUND_REL) + BOUND_ABS
+    top = np.argpartition(bound, n - 64)[n - 64:]
+    best = float(speeds(top).max())
+    rest = np.flatnonzero(bound >= best)
+    return max(best, float(speeds(rest).max())) if rest.size else best
