@@ -35,6 +35,7 @@ from ..scenario.config import ScenarioConfig
 from ..scenario.resolve import ResolvedScenario, resolve
 from ..sim import checkpoint as snapshot
 from ..sim import contact, controller, estimators, loop, reactions, recorder, sensors, spring, trajectory
+from ..sim.calls import FastCall
 from ..sim.codes import TRIGGERS, Contact
 from ..sim.contact import no_wall
 from ..sim.dynamics import InverseDynamics
@@ -59,6 +60,9 @@ CHUNK = 500
 FATAL = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
          mujoco.mjtWarning.mjWARN_BADCTRL, mujoco.mjtWarning.mjWARN_CONTACTFULL, mujoco.mjtWarning.mjWARN_CNSTRFULL)
 
+
+#: loop.run_steps, called by its compiled entry point (sim/calls.py).
+RUN_STEPS = FastCall(loop.run_steps)
 
 #: The pre-run checks, in order (the stability check last: it returns the modes).
 CHECKS = (placement.check, stability.check)
@@ -135,18 +139,22 @@ def run_engine(plant: Plant, comps: Components, signals: recorder.Signals, n_ste
         raise ValueError("run_engine: components, signals and recording do not fit together")
     mp, dp = address(plant.model), address(plant.data)
     ip, idp = inverse.addresses
-    k0 = start
+    k0 = int(start)
+    args = [mp, dp, ip, idp, k0, k0, float(plant.dt), comps.program, comps.plant, signals, comps.sensors, comps.spring,
+            comps.trajectory, comps.dynamics, comps.controller, comps.reactions, comps.estimators, comps.wall,
+            comps.safety, rec.array]
+    run_steps = RUN_STEPS.bind(tuple(args))  # numba's dispatch once per run, not once per chunk (sim/calls.py)
+    stats = [plant.data.warning[w] for w in FATAL]  # MuJoCo's warning counters (live views of the data)
     while k0 < n_steps:
-        k1 = min((k0 // chunk + 1) * chunk, n_steps)
+        k1 = int(min((k0 // chunk + 1) * chunk, n_steps))
         boundary = True
         inside = [k for k in stops if k0 < k < k1]
         if inside:
-            k1, boundary = min(inside), False
-        status = loop.run_steps(mp, dp, ip, idp, k0, k1, plant.dt, comps.program, comps.plant, signals, comps.sensors,
-                                comps.spring, comps.trajectory, comps.dynamics, comps.controller, comps.reactions,
-                                comps.estimators, comps.wall, comps.safety, rec.array)
+            k1, boundary = int(min(inside)), False
+        args[4], args[5] = k0, k1
+        status = run_steps(*args)
         rec.length = k1 if status < 0 else status + 1
-        warned = [w for w in FATAL if plant.data.warning[w].number] if boundary or status >= 0 else []
+        warned = [w for w, s in zip(FATAL, stats, strict=True) if s.number] if boundary or status >= 0 else []
         if status >= 0 or warned:
             step = status if status >= 0 else k1 - 1
             message = diagnose(rec, step) if diagnose else (
