@@ -1,11 +1,11 @@
-"""The peak TCP speed from the rows that can hold it (sim.speeds.peak_speed): the bound it prunes with holds, and
+"""The peak TCP speed from the rows that can hold it (sim.peak.peak_speed): the bound it prunes with holds, and
 the peak is the maximum over every row's flange speed, bit for bit, from a fraction of the rows."""
 
 import mujoco
 import numpy as np
 
 from vphri_mj.analysis import pfl
-from vphri_mj.sim import speeds
+from vphri_mj.sim import peak as speeds
 
 
 def test_the_reach_bound_holds_at_random_configurations_and_speeds():

@@ -34,7 +34,8 @@ from ..robots.program.task import flange_point
 from ..robots.registry import robot
 from ..robots.task import task_payload, task_tcp
 from ..sim.mjc import address
-from ..sim.speeds import peak_speed, reach_bounds, site_speeds
+from ..sim.peak import peak_speed, reach_bounds
+from ..sim.speeds import site_speeds
 from .contact_pressure import pressure_speed
 
 
@@ -130,7 +131,7 @@ def _mm(v) -> float | None:
 def tcp_speeds(cfg, rec, parts: list[dict]) -> tuple[dict, list[float | None]]:
     """({tcp_speed_at_contact_mm_s, peak_tcp_speed_mm_s} of the run, each part's TCP speed at its first
     contact [mm/s]); None where there is no contact or no flange site. The speed is computed at the rows these
-    read and, for the peak, at the rows that could hold it (sim.speeds.peak_speed: the same value as the
+    read and, for the peak, at the rows that could hold it (sim.peak.peak_speed: the same value as the
     maximum over every row's flange_speeds, bit for bit)."""
     found = _flange_model(cfg) if rec["t"].size else None
     if found is None:
