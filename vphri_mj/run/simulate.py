@@ -47,6 +47,7 @@ from ..sim.recording import Recording
 from . import placement, stability
 from . import safety as safety_system
 from . import scene as bodies
+from .inverse import lean_inverse
 from .plan import WHOLE, Outcome, Plan
 from .walls import WallSetup
 
@@ -230,8 +231,8 @@ class Scenario:
         rated = self.scenario.robot.speed_limit if cfg.joint.rotor_speed_limit == "rated" else None
         self.joint = VirtualJoint(cfg.stiffness_law(), cfg.rotor_inertia(), cfg.joint.damping,
                                   cfg.joint.rotor_speed_limits(rated, self.plant.n))
-        self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature,
-                                       source=model_path(cfg.model), lean_model=models.geomless)
+        self.inverse = lean_inverse(model, model.dof_jntid[self.plant.dof_idx], self.plant.qpos_idx,
+                                    self.plant.dof_idx, self.armature, model_path(cfg.model), models.geomless)
         q0 = np.asarray(cfg.trajectory.q0, float)
         self.plant.reset(q0)
         # Case B starts at its static equilibrium (the rotor ahead by the deflection carrying gravity),
