@@ -16,7 +16,7 @@ def test_the_reach_bound_holds_at_random_configurations_and_speeds():
     rng = np.random.default_rng(0)
     for name in ("paper-B", "ur5e-pick-place-A"):
         cfg = preset(name)
-        model, kin = pfl._flange_model(cfg)
+        model, kin = pfl.flange_model(cfg)
         reach = speeds.reach_bounds(model, kin.joint_ids, kin.site)
         assert reach is not None and np.all(reach >= 0)
         q = rng.uniform(-np.pi, np.pi, (2000, len(kin.qpos_idx)))
@@ -44,8 +44,8 @@ def test_the_peak_is_every_rows_maximum_from_a_fraction_of_the_rows(preset_run):
     for name in ("paper-B", "ur3-pick-place-B"):
         r = preset_run(name)
         q, qd = np.ascontiguousarray(r["q"]), np.ascontiguousarray(r["qd"])
-        model, kin = pfl._flange_model(r.config)
-        of_rows = pfl._speeds_of(model, kin, q, qd)
+        model, kin = pfl.flange_model(r.config)
+        of_rows = pfl.speeds_of(model, kin, q, qd)
         computed = []
 
         def counted(rows):
@@ -58,6 +58,6 @@ def test_the_peak_is_every_rows_maximum_from_a_fraction_of_the_rows(preset_run):
         computed.clear()
         qd_nan = qd.copy()
         qd_nan[-1, 0] = np.nan
-        of_rows = pfl._speeds_of(model, kin, q, qd_nan)
+        of_rows = pfl.speeds_of(model, kin, q, qd_nan)
         assert np.isnan(speeds.peak_speed(counted, q, qd_nan, reach)) and sum(computed) == len(q)
         assert r.summary()["peak_tcp_speed_mm_s"] == round(1000.0 * float(pfl.flange_speeds(r.config, q, qd).max()), 3)

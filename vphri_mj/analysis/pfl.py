@@ -79,7 +79,7 @@ def robot_mass(cfg) -> RobotMass:
     return RobotMass(r.name, arm, carried, float(cfg.robot.payload_kg))
 
 
-def _flange_model(cfg):
+def flange_model(cfg):
     """(model, Kinematics) whose site is the TCP whose speed is reported (the flange site, or a program's set_tcp
     on a copy); None for a robot without a flange site."""
     r = _robot(cfg)
@@ -95,7 +95,7 @@ def _flange_model(cfg):
     return model, kin
 
 
-def _speeds_of(model, kin, q: np.ndarray, qd: np.ndarray):
+def speeds_of(model, kin, q: np.ndarray, qd: np.ndarray):
     """rows -> |J_site(q[rows]) qd[rows]| by the compiled loop (site_speeds), on one MjData."""
     data = mujoco.MjData(model)
     args = (address(model), address(data), data.qpos, np.asarray(kin.qpos_idx, np.int64),
@@ -115,13 +115,13 @@ def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
     in the robot's joint order; None for a robot without a flange site. The Jacobian is mj_jacSite's
     (mj_jac at the site's position, after mj_kinematics and mj_comPos), evaluated by a compiled loop
     over the rows (site_speeds): in Python the same loop cost half as much as the run it reads."""
-    found = _flange_model(cfg)
+    found = flange_model(cfg)
     if found is None:
         return None
     model, kin = found
     q = np.ascontiguousarray(q, dtype=float).reshape(-1, len(kin.qpos_idx))
     qd = np.ascontiguousarray(qd, dtype=float).reshape(q.shape)
-    return _speeds_of(model, kin, q, qd)(np.arange(q.shape[0]))
+    return speeds_of(model, kin, q, qd)(np.arange(q.shape[0]))
 
 
 def _mm(v) -> float | None:
@@ -133,14 +133,14 @@ def tcp_speeds(cfg, rec, parts: list[dict]) -> tuple[dict, list[float | None]]:
     contact [mm/s]); None where there is no contact or no flange site. The speed is computed at the rows these
     read and, for the peak, at the rows that could hold it (sim.peak.peak_speed: the same value as the
     maximum over every row's flange_speeds, bit for bit)."""
-    found = _flange_model(cfg) if rec["t"].size else None
+    found = flange_model(cfg) if rec["t"].size else None
     if found is None:
         return {"tcp_speed_at_contact_mm_s": None, "peak_tcp_speed_mm_s": None}, [None] * len(parts)
     model, kin = found
     n = len(kin.qpos_idx)
     q = np.ascontiguousarray(rec["q"], dtype=float).reshape(-1, n)
     qd = np.ascontiguousarray(rec["qd"], dtype=float).reshape(q.shape)
-    speeds = _speeds_of(model, kin, q, qd)
+    speeds = speeds_of(model, kin, q, qd)
     t = np.asarray(rec["t"])
     touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0)
     rows = [min(int(np.searchsorted(t, p["first_contact_time_s"] - 1e-12)), t.size - 1)
