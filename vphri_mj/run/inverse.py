@@ -67,18 +67,19 @@ def same_robot_tree(lean: mujoco.MjModel, model: mujoco.MjModel, joint_ids) -> d
 
 def lean_inverse(model: mujoco.MjModel, joint_ids, qpos_idx: np.ndarray, dof_idx: np.ndarray, armature: np.ndarray,
                  source, lean_model) -> InverseDynamics:
-    """The run's InverseDynamics: sim.dynamics's, or, where that is a copy of the whole scene, one on the file's
-    lean model whose robot tree is the run's (same_robot_tree), the robot's joints found there by the tree."""
-    inverse = InverseDynamics(model, qpos_idx, dof_idx, armature, source=source, lean_model=lean_model)
-    if inverse.model.ngeom == 0 or source is None:  # lean already (or nothing to take it from)
-        return inverse
+    """The run's InverseDynamics: sim.dynamics's (the file's lean model where it has the run's bodies and dofs, else
+    a copy of the whole scene), or, where the scene's dofs or bodies are not the file's, one on the file's lean
+    model if its robot tree is the run's (same_robot_tree), the robot's joints found there by the tree. The lean
+    model is fetched once (lean_model: robots.models.geomless, a copy per call)."""
     try:
-        lean = lean_model(source)
-    except ValueError:  # a body whose mass comes from its geoms
-        return inverse
-    joints = same_robot_tree(lean, model, joint_ids)
-    if joints is None:
-        return inverse
-    lean.opt.timestep = model.opt.timestep
-    mapped = [joints[int(j)] for j in joint_ids]
-    return InverseDynamics(lean, lean.jnt_qposadr[mapped], lean.jnt_dofadr[mapped], armature)
+        lean = lean_model(source) if source is not None else None
+    except ValueError:  # a body whose mass comes from its geoms: sim.dynamics keeps the copy
+        lean = None
+    if lean is not None and (lean.nv != model.nv or lean.nbody != model.nbody):
+        joints = same_robot_tree(lean, model, joint_ids)
+        if joints is not None:
+            lean.opt.timestep = model.opt.timestep
+            mapped = [joints[int(j)] for j in joint_ids]
+            return InverseDynamics(lean, lean.jnt_qposadr[mapped], lean.jnt_dofadr[mapped], armature)
+    return InverseDynamics(model, qpos_idx, dof_idx, armature, source=None if lean is None else source,
+                           lean_model=lambda _path: lean)
