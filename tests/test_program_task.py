@@ -73,8 +73,9 @@ def stroke(tmp_path_factory):
 
 
 def test_engine_reference_at_its_ticks_is_the_plan(stroke):
-    """At every tick of the loop the reference is the planned q and qd (the pieces centred on the samples); the
-    run lasts the program's run time plus the settling time."""
+    """At every tick of the loop the reference is the planned q, qd and qdd (the pieces centred on the samples,
+    each with its sample's acceleration: the feedforward's M(q) qdd term); the run lasts the program's run time
+    plus the settling time. A waypoint task's engine has no acceleration rows (its time law's s'')."""
     cfg = stroke.config
     traj = program(cfg)
     assert traj.dt == cfg.timestep and cfg.task.durations == (traj.t_final,)
@@ -82,22 +83,28 @@ def test_engine_reference_at_its_ticks_is_the_plan(stroke):
     p, _ = build_for(cfg, cfg.timestep)
     n = traj.q.shape[1]
     q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
-    worst_q = worst_qd = 0.0
-    for k in range(0, len(traj.time), 7):
-        K.piecewise(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q, qd, qdd)
+    worst_q = worst_qd = worst_qdd = 0.0
+    for k in range(0, len(traj.time) - 1, 7):
+        K.sampled(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
         worst_q = max(worst_q, float(np.abs(q - traj.q[k]).max()))
         worst_qd = max(worst_qd, float(np.abs(qd - traj.qd[k]).max()))
-    assert worst_q < 1e-12 and worst_qd < 1e-9
+        worst_qdd = max(worst_qdd, float(np.abs(qdd - traj.qdd[k]).max()))
+    assert worst_q < 1e-12 and worst_qd < 1e-9 and worst_qdd == 0.0
+    assert np.abs(traj.qdd).max() > 1.0  # there is an acceleration to carry [rad/s^2]
+    K.sampled(100 * cfg.timestep, 0.5, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
+    assert np.allclose(qdd, 0.25 * traj.qdd[100]) and np.allclose(qd, 0.5 * traj.qd[100])  # slowed: rate^2, rate
+    assert build_for(resolve(vphri_mj.preset("ur5e-pick-place-A")).config, 1e-3)[0].accel.shape == (0, n)
     assert p.n_final == len(traj.time) - 1  # the clocks stop at the last sample, at rest
     # from Python (figures, the derived gains): the samples, accelerations included
     assert np.allclose(reference(cfg, traj.time[::50]), traj.q[::50], atol=1e-12)
 
 
 def test_simulated_movel_is_straight(stroke):
-    """The simulated TCP (case A, the rigid arm on its PD and the inverse-dynamics feedforward) on the movel stays
-    on the straight line to the PD's tracking error: within 0.5 mm (0.40 mm measured, at the movel's start: what is
-    left of the movej's lag as it ended) and, once that has settled (0.15 s: about six time constants of the PD's
-    40 rad/s mode), within 0.2 mm (0.13 mm measured; the feedforward lacks the M(q) qdd term: robots.program.task).
+    """The simulated TCP (case A, the rigid arm on its PD and the inverse-dynamics feedforward, its M(q) qdd term
+    from the plan's accelerations) on the movel stays on the straight line to the PD's tracking error: within
+    0.05 mm (0.013 mm measured, at the movel's start: what is left of the movej's lag as it ended) and, once that
+    has settled (0.15 s: about six time constants of the PD's 40 rad/s mode), within 0.01 mm (0.0035 mm), and on
+    the planned TCP path within 0.1 mm (0.030 mm). Without the qdd term (qdd_d = 0): 0.40, 0.14 and 0.76 mm.
     The joint-space move between the same points bows 24 mm away from the line, so the test tells the two apart."""
     cfg = stroke.config
     traj = program(cfg)
@@ -112,8 +119,10 @@ def test_simulated_movel_is_straight(stroke):
     rel = pts - a
     off_line = np.linalg.norm(rel - np.outer(rel @ u, u), axis=1)
     settled = t[inside] >= w.start + 0.15
-    assert off_line.max() < 0.5e-3, off_line.max()
-    assert off_line[settled].max() < 0.2e-3, off_line[settled].max()
+    assert off_line.max() < 0.05e-3, off_line.max()
+    assert off_line[settled].max() < 0.01e-3, off_line[settled].max()
+    on_plan = traj.tcp_position[np.clip(np.round(t[inside] / traj.dt).astype(int), 0, len(traj.time) - 1)]
+    assert np.linalg.norm(pts - on_plan, axis=1).max() < 0.1e-3
     assert np.linalg.norm(pts[-1] - b) < 1e-3  # it arrives (within the PD's settling at the move's end)
     # the same two points joined in joint space
     q0, q1 = traj.q[int(round(w.start / traj.dt))], traj.q[-1]

@@ -23,7 +23,7 @@ def build_for(cfg, dt: float) -> tuple[Params, State]:
     det = cfg.detection
     linear = seg.order == program_task.LINEAR_ORDER  # a program's pieces (robots.program.task)
     params, state = build_segments(seg.starts, seg.durations, seg.q0, seg.delta, 6 if linear else seg.order, dt,
-                                   det.reaction, det.release_hold)
+                                   det.reaction, det.release_hold, seg.accel)
     if linear:
         c, c1, c2 = program_task.LINEAR
         params = params._replace(c=c.copy(), c1=c1.copy(), c2=c2.copy())
@@ -33,8 +33,9 @@ def build_for(cfg, dt: float) -> tuple[Params, State]:
 def segments(cfg) -> Segments:
     """The segments of a scenario: its task's (vphri_mj.robots.task), else the one joint-space polynomial."""
     if getattr(cfg, "task", None) is not None and cfg.task.program is not None:
-        starts, durations, q0, delta = program_task.segments(program_trajectory(cfg.task, _robot(cfg), cfg.timestep))
-        return Segments(starts, durations, q0, delta, program_task.LINEAR_ORDER)
+        starts, durations, q0, delta, accel = program_task.segments(program_trajectory(cfg.task, _robot(cfg),
+                                                                                      cfg.timestep))
+        return Segments(starts, durations, q0, delta, program_task.LINEAR_ORDER, accel)
     if getattr(cfg, "task", None) is not None:
         return task_segments(cfg.task)
     tr = cfg.trajectory

@@ -112,6 +112,18 @@ def piecewise(t, rate, starts, durations, q0, delta, c, c1, c2, q, qd, qdd):
 
 
 @jit
+def sampled(t, rate, starts, durations, q0, delta, c, c1, c2, accel, q, qd, qdd):
+    """``piecewise`` with each segment's own acceleration (row i of accel, times rate^2, inside the segment; 0
+    outside it): a sampled trajectory of linear pieces, whose time law has no s''."""
+    i = segment(t, starts)
+    local = t - starts[i]
+    trajectory(local, rate, durations[i], q0[i], delta[i], c, c1, c2, q, qd, qdd)
+    a = rate * rate if 0.0 < local < durations[i] else 0.0
+    for j in range(qdd.shape[0]):
+        qdd[j] = a * accel[i, j]
+
+
+@jit
 def uniform_interp(x, x0, x1, values):
     """Linear interpolation of `values` sampled uniformly on [x0, x1]; clamped at the ends. O(1)."""
     m = values.shape[0] - 1

@@ -23,6 +23,11 @@ A task (vphri_mj.robots.task) is several such polynomials rest to rest, segment 
 for its duration, holding its end in between (a dwell); a joint-space scenario is one segment from
 0 s. The clocks below run on the whole piecewise time, so the freeze acts on the task's time.
 
+A sampled trajectory (a robot program, robots.program.task) is one linear piece per sample with its own
+acceleration (``accel``, one row per piece): the desired acceleration is the piece's row times rate^2 rather
+than the time law's s'' (which is 0 for a linear piece). A polynomial task has no rows (shape (0, n)) and its
+numbers are the time law's alone.
+
 The loop's component: ``build_for`` from the config, then per step ``desired`` (the reference at the
 selector's time) and, once the detection is known, ``advance``. ``PolynomialTrajectory`` and
 ``TimeSelector`` are the same compiled code for use from Python (figures, tests).
@@ -66,6 +71,7 @@ class Params(NamedTuple):
     c: np.ndarray  # s, s', s'' coefficients
     c1: np.ndarray
     c2: np.ndarray
+    accel: np.ndarray  # a sampled trajectory's acceleration per piece [rad/s^2] (m, n); (0, n): the time law's
     dt: float  # one count of the clocks [s]
     n_final: int  # T_f in steps: both clocks stop there
     hold: int  # freeze-release: steps below the threshold before resuming
@@ -91,14 +97,18 @@ def build(q0, qf, t_final: float, order: int, dt: float, reaction: str = "freeze
 
 
 def build_segments(starts, durations, q0, delta, order: int, dt: float, reaction: str = "freeze",
-                   release_hold: float = 0.0) -> tuple[Params, State]:
-    """Segments rest to rest: segment i from q0[i] to q0[i] + delta[i], from starts[i] for durations[i]."""
+                   release_hold: float = 0.0, accel=None) -> tuple[Params, State]:
+    """Segments rest to rest: segment i from q0[i] to q0[i] + delta[i], from starts[i] for durations[i]; with
+    `accel` (one row per segment [rad/s^2]) the desired acceleration is its row's (a sampled trajectory)."""
     c, c1, c2 = time_scaling(order)
     starts, durations = np.array(starts, dtype=float), np.array(durations, dtype=float)
     q0, delta = np.array(q0, dtype=float, ndmin=2), np.array(delta, dtype=float, ndmin=2)
+    accel = np.zeros((0, q0.shape[1])) if accel is None else np.array(accel, dtype=float, ndmin=2)
+    if accel.shape[0] not in (0, q0.shape[0]) or accel.shape[1] != q0.shape[1]:
+        raise ConfigError(f"trajectory: accel has shape {accel.shape}; one row per segment, {q0.shape} expected")
     t_final = float(starts[-1] + durations[-1])
     params = Params(starts=starts, durations=durations, q0=q0, delta=delta, t_final=t_final, c=c, c1=c1, c2=c2,
-                    dt=float(dt), n_final=int(round(t_final / dt)), hold=int(round(release_hold / dt)),
+                    accel=accel, dt=float(dt), n_final=int(round(t_final / dt)), hold=int(round(release_hold / dt)),
                     reaction=int(REACTIONS[reaction]))
     one = lambda v: np.full(1, v, dtype=np.int64)  # noqa: E731
     return params, State(n1=one(0), n2=one(0), fs=one(1), latched=one(0), quiet=one(0), lag=np.zeros(1),
@@ -113,6 +123,7 @@ class Segments(NamedTuple):
     q0: np.ndarray  # [rad] (m, n)
     delta: np.ndarray  # [rad] (m, n)
     order: int
+    accel: np.ndarray | None = None  # a sampled trajectory's acceleration per segment [rad/s^2] (m, n)
 
     @property
     def t_final(self) -> float:
@@ -134,7 +145,10 @@ def desired(p, s, t_i1, t_i2, t_interp, q_d, qd_d, qdd_d):
     """The desired state at the selector's time, and the clocks for the record. Returns (t_i, rate)."""
     t_i, rate = interpolation_time(p, s)
     t_i1[0], t_i2[0], t_interp[0] = s.n1[0] * p.dt, s.n2[0] * p.dt, t_i
-    K.piecewise(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
+    if p.accel.shape[0] == 0:
+        K.piecewise(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
+    else:
+        K.sampled(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q_d, qd_d, qdd_d)
     if s.override[1] != 0.0 and rate > 0.0:  # a changing override: d/dt (s u) = s^2 u' + (ds/dt) u
         for i in range(qd_d.shape[0]):
             qdd_d[i] += s.override[1] * qd_d[i] / s.override[0]

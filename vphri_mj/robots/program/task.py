@@ -5,11 +5,12 @@ rest of the code takes, the engine's segments and a trajectory evaluated from Py
 The engine (sim.trajectory) runs rest-to-rest pieces q0 + s(tau) delta with one time law s for all of them. A
 program's trajectory is given as one linear piece (s(tau) = tau) per sample k, centred on it: from (k - 1/2) dt
 for dt, q0 = q_k - qd_k dt/2, delta = qd_k dt, so that at the engine's own ticks (t = k dt, the middle of piece
-k) the reference is the planned q_k and qd_k exactly. Its qdd_d is 0 (one time law for every joint cannot carry
-a per-joint acceleration beside the speed): the controller's inverse-dynamics feedforward lacks the M(q) qdd term
-and the PD carries it (docs/programs.md, "A program as the task", gives what that costs). The last piece ends at
-the program's last sample, at rest. ``SampledTrajectory`` is the same plan with its qdd, for Python (the derived
-gains' peak load, figures, the flange path).
+k) the reference is the planned q_k and qd_k exactly. Each piece carries the plan's acceleration at its sample
+(qdd_k: the profile's for a movej, central differences of the exact qd for Cartesian moves), which the engine
+gives as qdd_d (sim.trajectory, ``accel``), so the controller's inverse-dynamics feedforward has its M(q) qdd
+term (docs/programs.md, "A program as the task"). The last piece ends at the program's last sample, at rest.
+``SampledTrajectory`` is the same plan with its qdd, for Python (the derived gains' peak load, figures, the flange
+path).
 """
 
 from __future__ import annotations
@@ -125,7 +126,8 @@ def planned(path, r, home, dt: float, scales=None) -> Trajectory:
 
 
 def segments(traj: Trajectory):
-    """The engine's pieces of a planned program (module docstring): (starts, durations, q0, delta) [s, rad]."""
+    """The engine's pieces of a planned program (module docstring): (starts, durations, q0, delta, accel)
+    [s, rad, rad/s^2]."""
     n, dt = len(traj.time), traj.dt
     k = np.arange(n, dtype=float)
     starts = (k - 0.5) * dt
@@ -135,7 +137,9 @@ def segments(traj: Trajectory):
     delta[-1] = 0.0
     q0 = traj.q - 0.5 * delta
     q0[-1] = traj.q[-1]
-    return starts, durations, q0, delta
+    accel = traj.qdd.copy()
+    accel[-1] = 0.0  # at rest
+    return starts, durations, q0, delta, accel
 
 
 class SampledTrajectory:
