@@ -266,3 +266,46 @@ def test_a_changed_program_is_refused_by_its_recorded_run_time(stroke, tmp_path)
     (tmp_path / "again.toml").write_text(text.replace(str(script), str(copy)))
     with pytest.raises(ConfigError, match=r"task.durations: .* is not the run time of the program"):
         resolve(scenario_io.load_scenario(tmp_path / "again.toml"))
+
+
+#: Two payloads in time: 0.5 kg for the movej, 2 kg (a part gripped) from the movel on.
+TWO_LOADS = STROKE.replace("  movej(start", "  set_payload(0.5, [0, 0, 0.05])\n  movej(start").replace(
+    "  movel(", "  sleep(0.2)\n  set_payload(2.0, [0, 0, 0.08])\n  movel(")
+
+
+def test_set_payload_takes_effect_at_its_time(tmp_path):
+    """set_payload at its line's time: the model (the plant and the controller's copy) carries 0.5 kg until the
+    program reaches the second set_payload (the movel's start on the task's clock), 2 kg from there; the ISO/TS
+    15066 formula counts the mass in force at a contact's start (the previous step's task time, as the loop)."""
+    import mujoco
+
+    from vphri_mj.analysis.pfl import program_payload_at, robot_mass
+    from vphri_mj.run.scene import PAYLOAD_BODY, payload_schedule
+    from vphri_mj.run.simulate import Scenario
+
+    res = resolve(scenario_io.load_scenario(scenario(tmp_path, text=TWO_LOADS)))
+    traj = program(res.config)
+    change = [w for w in traj.windows if w.kind == "movel"][0].start
+    schedule = payload_schedule(res.config)
+    assert [(t, m) for t, m, _ in schedule] == [(0.0, 0.5), (change, 2.0)]
+    sc = Scenario(res)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY) for m in (sc.plant.model, sc.inverse.model)]
+    seen = []
+
+    def look(k):
+        t_i = float(sc.signals.t_interp[0])
+        seen.append((t_i, sc.plant.model.body_mass[ids[0]], sc.inverse.model.body_mass[ids[1]],
+                     sc.plant.model.body_pos[ids[0]][2]))
+        return False
+
+    rec = sc.execute(chunk=100, after_chunk=look)
+    before = [s for s in seen if s[0] < change - 1e-3]
+    after = [s for s in seen if s[0] > change + 1e-3]
+    assert before and after
+    assert all(s[1] == s[2] == 0.5 for s in before) and all(s[1] == s[2] == 2.0 for s in after)
+    assert before[0][3] != after[0][3]  # its centre of gravity moved with it
+    # the formula's m_L: the mass in force when a contact would begin, against the heaviest for the run
+    t = np.asarray(rec["t"])
+    early, late = float(t[int(0.5 * change / traj.dt)]), float(t[int((change + 0.2) / traj.dt)])
+    assert program_payload_at(res.config, rec, early) == 0.5 and program_payload_at(res.config, rec, late) == 2.0
+    assert robot_mass(res.config, 0.5).payload_kg == pytest.approx(robot_mass(res.config).payload_kg - 1.5)

@@ -7,8 +7,11 @@ plus ``[robot] payload_kg`` (a mass the model does not hold: the formula carries
 does not); m_R = M/2 + m_L (iso.robot_reduced_mass). Every output that evaluates the formula (the
 summary, the envelope, the risk map, scripts/pfl_comparison.py) takes these from here.
 
-A program's set_payload (robots.task.task_payload) is a body on the flange (run.scene), so it counts in m_L as
-carried; its set_tcp moves the point whose speed is reported from the flange site to the TCP.
+A program's set_payload is a body on the flange (run.scene), so it counts in m_L as carried, with the mass the
+program had set when the contact began (``program_payload_at``: its set_payload lines in time, as sim.payload
+carries them): a body part's formula speeds with the payload at its first contact, the run's payload keys with
+the one at the run's first contact (the heaviest without a contact); its set_tcp moves the point whose speed is
+reported from the flange site to the TCP.
 
 The TCP speeds (``tcp_speeds``) are the flange site's speed |J_site(q) qd| [mm/s], computed after the
 run from the recorded joint angles and speeds (forward kinematics of the robot's own model: exact for
@@ -32,8 +35,9 @@ from ..robots.derive import payload
 from ..robots.kinematics import kinematics
 from ..robots.program.task import flange_point
 from ..robots.registry import robot
-from ..robots.task import task_payload, task_tcp
+from ..robots.task import task_payload, task_payloads, task_tcp
 from ..sim.mjc import address
+from ..sim.payload import EPS as PAYLOAD_EPS
 from ..sim.speeds import site_speeds
 from .contact_pressure import pressure_speed
 
@@ -70,12 +74,28 @@ def _robot(cfg):
     return robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site, cfg.robot.torque_limit)
 
 
-def robot_mass(cfg) -> RobotMass:
-    """The formula's robot of scenario `cfg` (module docstring); a ConfigError for a robot that cannot load."""
+def robot_mass(cfg, program_payload_kg: float | None = None) -> RobotMass:
+    """The formula's robot of scenario `cfg` (module docstring), carrying `program_payload_kg` of a program's
+    set_payload (None: its heaviest); a ConfigError for a robot that cannot load."""
     r = _robot(cfg)
     arm, carried = payload(r)
-    carried += task_payload(getattr(cfg, "task", None))[0]  # a program's set_payload: a body on the flange (run.scene)
+    if program_payload_kg is None:
+        program_payload_kg = task_payload(getattr(cfg, "task", None))[0]
+    carried += program_payload_kg  # a program's set_payload: a body on the flange (run.scene)
     return RobotMass(r.name, arm, carried, float(cfg.robot.payload_kg))
+
+
+def program_payload_at(cfg, rec, t_run: float | None) -> float | None:
+    """The mass [kg] a program's set_payload lines had put on the flange at the run's time `t_run` [s] (as
+    sim.payload carries it: the payload in force at the previous step's interpolation time); None for a task
+    without a payload schedule or without a time."""
+    task = getattr(cfg, "task", None)
+    schedule = task_payloads(task, _robot(cfg), cfg.timestep) if task is not None else ()
+    if not schedule or t_run is None or not rec["t"].size:
+        return None
+    k = min(int(np.searchsorted(np.asarray(rec["t"]), t_run - 1e-12)), rec["t"].size - 1)
+    t_interp = float(np.asarray(rec["t_interp"])[k - 1]) if k > 0 else 0.0
+    return float([m for start, m, _ in schedule if start <= t_interp + PAYLOAD_EPS][-1])
 
 
 def flange_speeds(cfg, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
@@ -135,14 +155,19 @@ def summary(cfg, rec, parts: list[dict], pressure: dict | None = None) -> dict:
     that is, iso.pfl_contact: "none permitted" for those) and tcp_speed_at_contact_mm_s;
     with `pressure` (analysis.contact_pressure.series) also the pressure speed of the surface that touched
     (analysis.contact_pressure.pressure_speed: pfl_pressure_speed_m_s, pfl_safe_speed_m_s, pfl_speed_governed_by)."""
-    m = robot_mass(cfg)
     run, at = tcp_speeds(cfg, rec, parts)
-    extra = [pressure_speed(pressure[p["name"]], p["body_region"], p["mount"], m.moving_mass_kg, m.payload_kg)
-             if pressure and p["name"] in pressure else {} for p in parts]
+    touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0) if rec["t"].size else np.zeros(0, int)
+    m = robot_mass(cfg, program_payload_at(cfg, rec, float(rec["t"][touching[0]]) if touching.size else None))
+    masses = [robot_mass(cfg, program_payload_at(cfg, rec, p.get("first_contact_time_s"))) for p in parts]
+    scheduled = bool(task_payloads(getattr(cfg, "task", None), _robot(cfg), cfg.timestep)) if parts else False
+    extra = [pressure_speed(pressure[p["name"]], p["body_region"], p["mount"], mp.moving_mass_kg, mp.payload_kg)
+             if pressure and p["name"] in pressure else {} for p, mp in zip(parts, masses, strict=True)]
     return {"robot": m.robot, "robot_moving_mass_kg": round(m.moving_mass_kg, 6), "payload_kg": round(m.payload_kg, 6),
             "payload_in_model_kg": round(m.carried_kg, 6), "payload_configured_kg": m.configured_payload_kg,
             "iso_robot_reduced_mass_kg": round(m.reduced_mass_kg, 6), **run,
-            "body_parts": [{**p, "pfl_speed_m_s": m.pfl_speed(p["body_region"], p["mount"]),
-                            "pfl_speed_two_body_m_s": m.pfl_speed_two_body(p["body_region"], p["mount"]),
+            "body_parts": [{**p, "pfl_speed_m_s": mp.pfl_speed(p["body_region"], p["mount"]),
+                            "pfl_speed_two_body_m_s": mp.pfl_speed_two_body(p["body_region"], p["mount"]),
                             "pfl_contact": iso.pfl_contact(p["body_region"], p["mount"]),
-                            "tcp_speed_at_contact_mm_s": v, **x} for p, v, x in zip(parts, at, extra, strict=True)]}
+                            "tcp_speed_at_contact_mm_s": v, **({"payload_kg": round(mp.payload_kg, 6)} if scheduled
+                                                               else {}), **x}
+                           for p, v, x, mp in zip(parts, at, extra, masses, strict=True)]}

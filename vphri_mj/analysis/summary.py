@@ -156,6 +156,8 @@ class BodyPartSummary(Record):
     pfl_speed_two_body_m_s: float = metric("m/s")  # the standard's two-body mu whatever the mount
     pfl_contact: str = metric()
     tcp_speed_at_contact_mm_s: float | None = metric("mm/s")
+    # m_L in its formula speeds: a program's payload at its first contact (with the carried and configured masses)
+    payload_kg: float = metric("kg", optional=True)
     pfl_pressure_speed_m_s: float | None = metric("m/s", optional=True)
     pfl_safe_speed_m_s: float = metric("m/s", optional=True)
     pfl_speed_governed_by: str = metric(optional=True)

@@ -190,6 +190,14 @@ def task_payload(task) -> tuple[float, tuple[float, float, float]]:
     return program_task.payload(program_task.load(task.program))
 
 
+def task_payloads(task, r, dt: float) -> tuple:
+    """A program task's payload in time (robots.program.task.payloads: (from [s] of the task's time, m [kg], cog
+    [m] in the tool flange frame) per change); () for waypoints and a program that sets none."""
+    if task is None or task.program is None or task_payload(task)[0] <= 0.0:
+        return ()
+    return program_task.payloads(program_trajectory(task, r, dt))
+
+
 def task_tcp(task):
     """The TCP of a task's program (its first move's set_tcp, a moves.Pose in the tool flange frame); None for
     waypoints (the flange site) and a program without set_tcp."""

@@ -37,7 +37,7 @@ from ..robots import models
 from ..robots.assets import model_path
 from ..robots.program.task import flange_point
 from ..robots.registry import robot
-from ..robots.task import task_payload
+from ..robots.task import task_payload, task_payloads
 from ..scenario.config import ScenarioConfig
 from ..scenario.parts import WALL_NAME, WallConfig
 from ..scenario.resolve import ResolvedScenario, resolve
@@ -111,9 +111,10 @@ PAYLOAD_BODY = "vphri_payload"
 
 
 def add_payload(spec: mujoco.MjSpec, cfg: ScenarioConfig) -> None:
-    """The payload a task's program sets (robots.task.task_payload: the heaviest set_payload, for the whole run) as a
-    point mass fixed to the flange at its centre of gravity: the plant carries it, and so does the controller's
-    inverse dynamics (its contact-free copy of this model)."""
+    """The payload a task's program sets as a point mass fixed to the flange at its centre of gravity: the plant
+    carries it, and so does the controller's inverse dynamics (its contact-free copy of this model). Compiled with
+    the heaviest set_payload (robots.task.task_payload); in a run its mass and place follow the program's
+    set_payload lines in time (``payload_schedule``, sim.payload)."""
     mass, cog = task_payload(cfg.task)
     if mass <= 0.0:
         return
@@ -258,3 +259,11 @@ def scenario_model(scenario: ScenarioConfig | ResolvedScenario) -> tuple[mujoco.
     mujoco.mj_forward(model, data)
     return model, data, qpos_idx
 
+
+def payload_schedule(cfg: ScenarioConfig) -> tuple:
+    """The program's payload in time for sim.payload: (from [s] of the task's time, m [kg], the payload body's
+    position in the flange body's frame [m]) per change; () without a payload body."""
+    if getattr(cfg, "task", None) is None or task_payload(cfg.task)[0] <= 0.0:
+        return ()
+    r = robot(cfg.robot.model, cfg.robot.joints, cfg.robot.flange_site)
+    return tuple((t, m, flange_point(r, cog)[1]) for t, m, cog in task_payloads(cfg.task, r, cfg.timestep))

@@ -34,7 +34,7 @@ from ..robots.registry import joint_actuator
 from ..scenario.config import ScenarioConfig
 from ..scenario.resolve import ResolvedScenario, resolve
 from ..sim import checkpoint as snapshot
-from ..sim import contact, controller, estimators, loop, reactions, recorder, sensors, spring, trajectory
+from ..sim import contact, controller, estimators, loop, payload, reactions, recorder, sensors, spring, trajectory
 from ..sim.codes import TRIGGERS, Contact
 from ..sim.contact import no_wall
 from ..sim.dynamics import InverseDynamics
@@ -78,6 +78,7 @@ class Components(NamedTuple):
     estimators: tuple
     wall: tuple
     safety: tuple
+    payload: tuple
 
 
 def build_components(plant: Plant, joint: VirtualJoint, inverse: InverseDynamics, wall: WallSetup | None,
@@ -111,7 +112,18 @@ def build_components(plant: Plant, joint: VirtualJoint, inverse: InverseDynamics
         program=prog, plant=(plant.joints(), plant.views()), sensors=sensors.build(resolution, dt, q0),
         spring=spring.build(joint, limit, dt, q0, initial_deflection, trig), trajectory=traj,
         dynamics=(inverse.params, inverse.new_state()), controller=ctl, reactions=rea, estimators=est, wall=wall_part,
-        safety=safety_system.component(plant, cfg))
+        safety=safety_system.component(plant, cfg), payload=_payload(plant, inverse, cfg))
+
+
+def _payload(plant: Plant, inverse: InverseDynamics, cfg: ScenarioConfig | None) -> tuple:
+    """sim.payload's component: a program's set_payload lines in time (run.scene.payload_schedule)."""
+    schedule = () if cfg is None else bodies.payload_schedule(cfg)
+    if not schedule:
+        return payload.none()
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, bodies.PAYLOAD_BODY) for m in (plant.model, inverse.model)]
+    if min(ids) < 0:
+        raise ConfigError(f"a program's payload: no body {bodies.PAYLOAD_BODY!r} in the model (run.scene.add_payload)")
+    return payload.build(schedule, plant.model, inverse.model, ids[0], ids[1])
 
 
 def run_engine(plant: Plant, comps: Components, signals: recorder.Signals, n_steps: int, inverse: InverseDynamics,
@@ -144,7 +156,7 @@ def run_engine(plant: Plant, comps: Components, signals: recorder.Signals, n_ste
             k1, boundary = min(inside), False
         status = loop.run_steps(mp, dp, ip, idp, k0, k1, plant.dt, comps.program, comps.plant, signals, comps.sensors,
                                 comps.spring, comps.trajectory, comps.dynamics, comps.controller, comps.reactions,
-                                comps.estimators, comps.wall, comps.safety, rec.array)
+                                comps.estimators, comps.wall, comps.safety, comps.payload, rec.array)
         rec.length = k1 if status < 0 else status + 1
         warned = [w for w in FATAL if plant.data.warning[w].number] if boundary or status >= 0 else []
         if status >= 0 or warned:
@@ -224,6 +236,7 @@ class Scenario:
                                   cfg.joint.rotor_speed_limits(rated, self.plant.n))
         self.inverse = InverseDynamics(model, self.plant.qpos_idx, self.plant.dof_idx, self.armature,
                                        source=model_path(cfg.model), lean_model=models.geomless)
+        _payload(self.plant, self.inverse, cfg)  # the program's first payload in both models (compiled: its heaviest)
         q0 = np.asarray(cfg.trajectory.q0, float)
         self.plant.reset(q0)
         # Case B starts at its static equilibrium (the rotor ahead by the deflection carrying gravity),

@@ -3,6 +3,7 @@
 Per physics step k (an explicit loop, no process-global mjcb_control); each line is one
 component's step, reading and writing the named signals of recorder.Signals:
 
+    payload.carry                 a program's payload at the last step's interpolation time, into both models
     mj_step1                      MuJoCo: kinematics and collisions at q_k
     plant.read                    q_true, qd_true, qacc_true
     spring.sample                 the rotor state at t_k, for the record
@@ -45,6 +46,7 @@ from . import (
     controller,
     dynamics,
     estimators,
+    payload,
     plant,
     reactions,
     recorder,
@@ -71,7 +73,7 @@ class Program(NamedTuple):
 
 
 @jit
-def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff, ct, re, es, wa, sa, rec):
+def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff, ct, re, es, wa, sa, pa, rec):
     """Steps k0..k1-1 of a run. Each component is a (params, state) pair. Returns -1, or the step at
     which the state became non-finite or exploded."""
     joints, views = pl
@@ -84,7 +86,9 @@ def run_steps(mp, dp, mp_id, dp_id, k0, k1, dt, program, pl, sig, se, sp, tr, ff
     es_p, es_s = es
     wa_p, wa_s = wa
     sa_p, sa_s = sa
+    pa_p, pa_s = pa
     for k in range(k0, k1):
+        payload.carry(pa_p, pa_s, sig.t_interp[0])
         mj_step1(mp, dp)
         plant.read(joints, views, sig.q_true, sig.qd_true, sig.qacc_true)
         spring.sample(sp_p, sp_s, sig.q_true, sig.qd_true, sig.theta_k, sig.theta_dot_k)

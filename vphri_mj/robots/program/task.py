@@ -71,6 +71,21 @@ def payload(program: Program) -> tuple[float, tuple[float, float, float]]:
     return float(best.mass), tuple(float(c) for c in best.cog)
 
 
+def payloads(traj: Trajectory) -> tuple[tuple[float, float, tuple[float, float, float]], ...]:
+    """The payload a planned program carries, in time: (from [s] on the program's clock, m [kg], cog [m] in the
+    flange frame) per change, the first from 0 (the first move's payload: set before it); a change where the
+    first move after its set_payload line starts (its window's start). A set_payload after the last move changes
+    nothing that moves."""
+    out: list[tuple[float, float, tuple[float, float, float]]] = []
+    for w in traj.windows:
+        m, cog = float(w.payload[0]), tuple(float(c) for c in w.payload[1])
+        if not out:
+            out.append((0.0, m, cog))
+        elif (m, cog) != out[-1][1:]:
+            out.append((float(w.start), m, cog))
+    return tuple(out)
+
+
 def tcp(program: Program) -> Pose:
     """The TCP of the program's first move (set_tcp before it, in the flange frame; the flange without one): the
     point whose speed a run reports (analysis.pfl)."""
