@@ -165,7 +165,13 @@ def test_assess_a_program_end_to_end(tmp_path):
     assert seg0["move"]["recommended_v"] == round_down(V_DOWN * scale)
     assert new[9].startswith("  movel(place_above, a=1.2, v=0.25)  # vphri: not assessed")
     assert doc["recommended_script_run"]["A"]["safe"]
-    assert json.loads((out / "assessment.json").read_text())["recommended_script_run"]["A"]["safe"]
+    written = json.loads((out / "assessment.json").read_text())
+    assert written["recommended_script_run"]["A"]["safe"]
+    import hashlib  # the program assessed, by its bytes (provenance), in the document and the report's assumptions
+
+    digest = hashlib.sha256((tmp_path / "place.script").read_bytes()).hexdigest()
+    assert (written["program_file"], written["program_sha256"]) == (str((tmp_path / "place.script").resolve()), digest)
+    assert digest in (out / "report.md").read_text()
     rows = list(csv.DictReader((out / "segment_speeds.csv").open()))
     assert [(r["line"], r["kind"], r["unit"], r["program_v"]) for r in rows] == [("8", "movel", "m/s", str(V_DOWN)),
                                                                                 ("10", "movel", "m/s", "0.25")]

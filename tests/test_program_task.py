@@ -149,6 +149,12 @@ def test_vphri_run_a_program_alone(tmp_path, capsys):
     assert cli.main(["run", str(script), "--robot", "ur5e", "--out", str(tmp_path / "one"), "--set", "case=A"]) == 0
     text = (tmp_path / "one" / "scenario.toml").read_text()
     assert f'program = "{script.resolve()}"' in text and 'model = "ur5e"' in text and 'case = "A"' in text
+    import hashlib
+    import json
+
+    info = json.loads((tmp_path / "one" / "run.json").read_text())  # the program run, by its bytes
+    assert info["program"] == {"program_file": str(script.resolve()),
+                               "program_sha256": hashlib.sha256(script.read_bytes()).hexdigest()}
     assert cli.main(["run", str(tmp_path / "one" / "scenario.toml"), "--out", str(tmp_path / "two")]) == 0
     assert (tmp_path / "one" / "summary.json").read_text() == (tmp_path / "two" / "summary.json").read_text()
     assert cli.main(["run", "paper-A", "--robot", "ur5e", "--out", str(tmp_path / "three")]) == 2

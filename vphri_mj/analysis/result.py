@@ -12,6 +12,7 @@ import numpy as np
 from ..core import provenance
 from ..core.outputs import atomic_write, atomic_write_text
 from ..robots import assets
+from ..robots.program import task as program_task
 from ..scenario.config import ScenarioConfig
 from ..scenario.write import scenario_to_toml
 from ..sim.recording import Recording
@@ -96,6 +97,15 @@ class Result:
                                    forced=self.provenance.get("forced", False),
                                    checks_overridden=list(self.provenance.get("checks_overridden", [])),
                                    scenario=self.config.name, case=self.config.case,
-                                   robot_model=assets.model_record(self.config.robot.model))
+                                   robot_model=assets.model_record(self.config.robot.model),
+                                   **program_provenance(self.config))
         atomic_write_text(directory / "run.json", json.dumps(clean(info), indent=2) + "\n")
         return directory
+
+
+def program_provenance(cfg) -> dict:
+    """{"program": robots.program.task.record} of a robot program task (its file and SHA-256); {} for any other."""
+    task = getattr(cfg, "task", None)
+    if task is None or task.program is None:
+        return {}
+    return {"program": program_task.record(task.program)}

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from ...core.errors import ConfigError
+from ...core.provenance import sha256
 from ..ik import check_range
 from ..kinematics import kinematics
 from .arm import FLANGE_TO_TOOL0
@@ -58,6 +59,14 @@ def load(path) -> Program:
         raise ConfigError(f"task.program: {p}: not UTF-8 text ({exc})") from None
     except ProgramError as exc:
         raise ProgramError(f"task.program: {p}: {exc}") from None
+
+
+def record(path) -> dict:
+    """What identifies a program file in a result's provenance (run.json, assessment.json): {"program_file": its
+    absolute path, "program_sha256": the SHA-256 of its bytes (None if it cannot be read)}, so that a result names
+    the exact program it ran even where the file at that path has changed since."""
+    p = Path(path).resolve()
+    return {"program_file": str(p), "program_sha256": sha256(p)}
 
 
 def payload(program: Program) -> tuple[float, tuple[float, float, float]]:

@@ -19,6 +19,7 @@ from ...human.pressure import pressure_limits
 from ...report.document import Image, KeyValues, Paragraph, Section, Table, fixed
 from ...robots.assets import model_record
 from ...robots.motion import segments
+from ...robots.program import task as program_task
 from ...robots.registry import robot
 from .assessment import GENERATED_HOW, Assessment, positions
 from .figures import flange_figure
@@ -141,6 +142,9 @@ def assumptions_section(a: Assessment) -> Section:
     det, val = cfg.detection, cfg.validity
     inputs = (
         ("robot model file", model["model_file"]), ("model sha256", model["model_sha256"]),
+        *(() if cfg.task is None or cfg.task.program is None else
+          (("program file", (prog := program_task.record(cfg.task.program))["program_file"]),
+           ("program sha256", prog["program_sha256"]))),
         ("joints", ", ".join(cfg.robot.joints)),
         ("armature (motor inertia at the joint) [kg m²]", _nums(cfg.robot.armature)),
         ("link armature (case B: kept on the link) [kg m²]", _nums(cfg.robot.link_armature)),

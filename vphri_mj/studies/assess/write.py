@@ -17,6 +17,7 @@ from pathlib import Path
 from ...core.outputs import atomic_write_text, csv_cell, staged_directory
 from ...core.provenance import now, run_info
 from ...robots.assets import model_record
+from ...robots.program import task as program_task
 from ...scenario.write import scenario_to_toml
 from .assess import HI, LO, TOL, Runner, assess, check
 from .assessment import (
@@ -117,7 +118,9 @@ def document(a: Assessment) -> dict:
     scenario_ct, recommended_ct = a.cycle_time_s
     doc = {
         "scenario": cfg.name, "robot": cfg.robot.model, "model_file": record["model_file"],
-        "model_sha256": record["model_sha256"], "cases": sorted(set(a.cases)),
+        "model_sha256": record["model_sha256"],
+        **({} if cfg.task is None or cfg.task.program is None else program_task.record(cfg.task.program)),
+        "cases": sorted(set(a.cases)),
         "body_parts": body_parts,
         "generated_parts": None if parts is None else {
             "count": len(parts), "positions": positions(parts),
