@@ -71,8 +71,9 @@ def record(path) -> dict:
 
 def payload(program: Program) -> tuple[float, tuple[float, float, float]]:
     """The heaviest payload the program sets (set_payload: m [kg], cog [m] in the flange frame); (0, 0) without
-    one. The model carries it for the whole run (the heaviest: the conservative mass for ISO/TS 15066's formula,
-    m_R = M/2 + m_L, and for the collision)."""
+    one. The model is compiled with it (run.scene.add_payload); a run carries each in its time (``payloads``,
+    sim.payload), and the ISO/TS 15066 formula counts it where no contact gives a time (the conservative mass,
+    m_R = M/2 + m_L)."""
     sets = [s for s in program.statements if isinstance(s, SetPayload)]
     if not sets:
         return 0.0, (0.0, 0.0, 0.0)
