@@ -73,8 +73,9 @@ def stroke(tmp_path_factory):
 
 
 def test_engine_reference_at_its_ticks_is_the_plan(stroke):
-    """At every tick of the loop the reference is the planned q and qd (the pieces centred on the samples); the
-    run lasts the program's run time plus the settling time."""
+    """At every tick of the loop the reference is the planned q, qd and qdd (the pieces centred on the samples,
+    each with its sample's acceleration: the feedforward's M(q) qdd term); the run lasts the program's run time
+    plus the settling time. A waypoint task's engine has no acceleration rows (its time law's s'')."""
     cfg = stroke.config
     traj = program(cfg)
     assert traj.dt == cfg.timestep and cfg.task.durations == (traj.t_final,)
@@ -82,22 +83,28 @@ def test_engine_reference_at_its_ticks_is_the_plan(stroke):
     p, _ = build_for(cfg, cfg.timestep)
     n = traj.q.shape[1]
     q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
-    worst_q = worst_qd = 0.0
-    for k in range(0, len(traj.time), 7):
-        K.piecewise(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q, qd, qdd)
+    worst_q = worst_qd = worst_qdd = 0.0
+    for k in range(0, len(traj.time) - 1, 7):
+        K.sampled(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
         worst_q = max(worst_q, float(np.abs(q - traj.q[k]).max()))
         worst_qd = max(worst_qd, float(np.abs(qd - traj.qd[k]).max()))
-    assert worst_q < 1e-12 and worst_qd < 1e-9
+        worst_qdd = max(worst_qdd, float(np.abs(qdd - traj.qdd[k]).max()))
+    assert worst_q < 1e-12 and worst_qd < 1e-9 and worst_qdd == 0.0
+    assert np.abs(traj.qdd).max() > 1.0  # there is an acceleration to carry [rad/s^2]
+    K.sampled(100 * cfg.timestep, 0.5, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
+    assert np.allclose(qdd, 0.25 * traj.qdd[100]) and np.allclose(qd, 0.5 * traj.qd[100])  # slowed: rate^2, rate
+    assert build_for(resolve(vphri_mj.preset("ur5e-pick-place-A")).config, 1e-3)[0].accel.shape == (0, n)
     assert p.n_final == len(traj.time) - 1  # the clocks stop at the last sample, at rest
     # from Python (figures, the derived gains): the samples, accelerations included
     assert np.allclose(reference(cfg, traj.time[::50]), traj.q[::50], atol=1e-12)
 
 
 def test_simulated_movel_is_straight(stroke):
-    """The simulated TCP (case A, the rigid arm on its PD and the inverse-dynamics feedforward) on the movel stays
-    on the straight line to the PD's tracking error: within 0.5 mm (0.40 mm measured, at the movel's start: what is
-    left of the movej's lag as it ended) and, once that has settled (0.15 s: about six time constants of the PD's
-    40 rad/s mode), within 0.2 mm (0.13 mm measured; the feedforward lacks the M(q) qdd term: robots.program.task).
+    """The simulated TCP (case A, the rigid arm on its PD and the inverse-dynamics feedforward, its M(q) qdd term
+    from the plan's accelerations) on the movel stays on the straight line to the PD's tracking error: within
+    0.05 mm (0.013 mm measured, at the movel's start: what is left of the movej's lag as it ended) and, once that
+    has settled (0.15 s: about six time constants of the PD's 40 rad/s mode), within 0.01 mm (0.0035 mm), and on
+    the planned TCP path within 0.1 mm (0.030 mm). Without the qdd term (qdd_d = 0): 0.40, 0.14 and 0.76 mm.
     The joint-space move between the same points bows 24 mm away from the line, so the test tells the two apart."""
     cfg = stroke.config
     traj = program(cfg)
@@ -112,8 +119,10 @@ def test_simulated_movel_is_straight(stroke):
     rel = pts - a
     off_line = np.linalg.norm(rel - np.outer(rel @ u, u), axis=1)
     settled = t[inside] >= w.start + 0.15
-    assert off_line.max() < 0.5e-3, off_line.max()
-    assert off_line[settled].max() < 0.2e-3, off_line[settled].max()
+    assert off_line.max() < 0.05e-3, off_line.max()
+    assert off_line[settled].max() < 0.01e-3, off_line[settled].max()
+    on_plan = traj.tcp_position[np.clip(np.round(t[inside] / traj.dt).astype(int), 0, len(traj.time) - 1)]
+    assert np.linalg.norm(pts - on_plan, axis=1).max() < 0.1e-3
     assert np.linalg.norm(pts[-1] - b) < 1e-3  # it arrives (within the PD's settling at the move's end)
     # the same two points joined in joint space
     q0, q1 = traj.q[int(round(w.start / traj.dt))], traj.q[-1]
@@ -140,6 +149,12 @@ def test_vphri_run_a_program_alone(tmp_path, capsys):
     assert cli.main(["run", str(script), "--robot", "ur5e", "--out", str(tmp_path / "one"), "--set", "case=A"]) == 0
     text = (tmp_path / "one" / "scenario.toml").read_text()
     assert f'program = "{script.resolve()}"' in text and 'model = "ur5e"' in text and 'case = "A"' in text
+    import hashlib
+    import json
+
+    info = json.loads((tmp_path / "one" / "run.json").read_text())  # the program run, by its bytes
+    assert info["program"] == {"program_file": str(script.resolve()),
+                               "program_sha256": hashlib.sha256(script.read_bytes()).hexdigest()}
     assert cli.main(["run", str(tmp_path / "one" / "scenario.toml"), "--out", str(tmp_path / "two")]) == 0
     assert (tmp_path / "one" / "summary.json").read_text() == (tmp_path / "two" / "summary.json").read_text()
     assert cli.main(["run", "paper-A", "--robot", "ur5e", "--out", str(tmp_path / "three")]) == 2
@@ -257,3 +272,46 @@ def test_a_changed_program_is_refused_by_its_recorded_run_time(stroke, tmp_path)
     (tmp_path / "again.toml").write_text(text.replace(str(script), str(copy)))
     with pytest.raises(ConfigError, match=r"task.durations: .* is not the run time of the program"):
         resolve(scenario_io.load_scenario(tmp_path / "again.toml"))
+
+
+#: Two payloads in time: 0.5 kg for the movej, 2 kg (a part gripped) from the movel on.
+TWO_LOADS = STROKE.replace("  movej(start", "  set_payload(0.5, [0, 0, 0.05])\n  movej(start").replace(
+    "  movel(", "  sleep(0.2)\n  set_payload(2.0, [0, 0, 0.08])\n  movel(")
+
+
+def test_set_payload_takes_effect_at_its_time(tmp_path):
+    """set_payload at its line's time: the model (the plant and the controller's copy) carries 0.5 kg until the
+    program reaches the second set_payload (the movel's start on the task's clock), 2 kg from there; the ISO/TS
+    15066 formula counts the mass in force at a contact's start (the previous step's task time, as the loop)."""
+    import mujoco
+
+    from vphri_mj.analysis.pfl import program_payload_at, robot_mass
+    from vphri_mj.run.scene import PAYLOAD_BODY, payload_schedule
+    from vphri_mj.run.simulate import Scenario
+
+    res = resolve(scenario_io.load_scenario(scenario(tmp_path, text=TWO_LOADS)))
+    traj = program(res.config)
+    change = [w for w in traj.windows if w.kind == "movel"][0].start
+    schedule = payload_schedule(res.config)
+    assert [(t, m) for t, m, _ in schedule] == [(0.0, 0.5), (change, 2.0)]
+    sc = Scenario(res)
+    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY) for m in (sc.plant.model, sc.inverse.model)]
+    seen = []
+
+    def look(k):
+        t_i = float(sc.signals.t_interp[0])
+        seen.append((t_i, sc.plant.model.body_mass[ids[0]], sc.inverse.model.body_mass[ids[1]],
+                     sc.plant.model.body_pos[ids[0]][2]))
+        return False
+
+    rec = sc.execute(chunk=100, after_chunk=look)
+    before = [s for s in seen if s[0] < change - 1e-3]
+    after = [s for s in seen if s[0] > change + 1e-3]
+    assert before and after
+    assert all(s[1] == s[2] == 0.5 for s in before) and all(s[1] == s[2] == 2.0 for s in after)
+    assert before[0][3] != after[0][3]  # its centre of gravity moved with it
+    # the formula's m_L: the mass in force when a contact would begin, against the heaviest for the run
+    t = np.asarray(rec["t"])
+    early, late = float(t[int(0.5 * change / traj.dt)]), float(t[int((change + 0.2) / traj.dt)])
+    assert program_payload_at(res.config, rec, early) == 0.5 and program_payload_at(res.config, rec, late) == 2.0
+    assert robot_mass(res.config, 0.5).payload_kg == pytest.approx(robot_mass(res.config).payload_kg - 1.5)

@@ -5,11 +5,12 @@ rest of the code takes, the engine's segments and a trajectory evaluated from Py
 The engine (sim.trajectory) runs rest-to-rest pieces q0 + s(tau) delta with one time law s for all of them. A
 program's trajectory is given as one linear piece (s(tau) = tau) per sample k, centred on it: from (k - 1/2) dt
 for dt, q0 = q_k - qd_k dt/2, delta = qd_k dt, so that at the engine's own ticks (t = k dt, the middle of piece
-k) the reference is the planned q_k and qd_k exactly. Its qdd_d is 0 (one time law for every joint cannot carry
-a per-joint acceleration beside the speed): the controller's inverse-dynamics feedforward lacks the M(q) qdd term
-and the PD carries it (docs/programs.md, "A program as the task", gives what that costs). The last piece ends at
-the program's last sample, at rest. ``SampledTrajectory`` is the same plan with its qdd, for Python (the derived
-gains' peak load, figures, the flange path).
+k) the reference is the planned q_k and qd_k exactly. Each piece carries the plan's acceleration at its sample
+(qdd_k: the profile's for a movej, central differences of the exact qd for Cartesian moves), which the engine
+gives as qdd_d (sim.trajectory, ``accel``), so the controller's inverse-dynamics feedforward has its M(q) qdd
+term (docs/programs.md, "A program as the task"). The last piece ends at the program's last sample, at rest.
+``SampledTrajectory`` is the same plan with its qdd, for Python (the derived gains' peak load, figures, the flange
+path).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import mujoco
 import numpy as np
 
 from ...core.errors import ConfigError
+from ...core.provenance import sha256
 from ..ik import check_range
 from ..kinematics import kinematics
 from .arm import FLANGE_TO_TOOL0
@@ -59,15 +61,39 @@ def load(path) -> Program:
         raise ProgramError(f"task.program: {p}: {exc}") from None
 
 
+def record(path) -> dict:
+    """What identifies a program file in a result's provenance (run.json, assessment.json): {"program_file": its
+    absolute path, "program_sha256": the SHA-256 of its bytes (None if it cannot be read)}, so that a result names
+    the exact program it ran even where the file at that path has changed since."""
+    p = Path(path).resolve()
+    return {"program_file": str(p), "program_sha256": sha256(p)}
+
+
 def payload(program: Program) -> tuple[float, tuple[float, float, float]]:
     """The heaviest payload the program sets (set_payload: m [kg], cog [m] in the flange frame); (0, 0) without
-    one. The model carries it for the whole run (the heaviest: the conservative mass for ISO/TS 15066's formula,
-    m_R = M/2 + m_L, and for the collision)."""
+    one. The model is compiled with it (run.scene.add_payload); a run carries each in its time (``payloads``,
+    sim.payload), and the ISO/TS 15066 formula counts it where no contact gives a time (the conservative mass,
+    m_R = M/2 + m_L)."""
     sets = [s for s in program.statements if isinstance(s, SetPayload)]
     if not sets:
         return 0.0, (0.0, 0.0, 0.0)
     best = max(sets, key=lambda s: s.mass)  # the first of equal masses
     return float(best.mass), tuple(float(c) for c in best.cog)
+
+
+def payloads(traj: Trajectory) -> tuple[tuple[float, float, tuple[float, float, float]], ...]:
+    """The payload a planned program carries, in time: (from [s] on the program's clock, m [kg], cog [m] in the
+    flange frame) per change, the first from 0 (the first move's payload: set before it); a change where the
+    first move after its set_payload line starts (its window's start). A set_payload after the last move changes
+    nothing that moves."""
+    out: list[tuple[float, float, tuple[float, float, float]]] = []
+    for w in traj.windows:
+        m, cog = float(w.payload[0]), tuple(float(c) for c in w.payload[1])
+        if not out:
+            out.append((0.0, m, cog))
+        elif (m, cog) != out[-1][1:]:
+            out.append((float(w.start), m, cog))
+    return tuple(out)
 
 
 def tcp(program: Program) -> Pose:
@@ -125,7 +151,8 @@ def planned(path, r, home, dt: float, scales=None) -> Trajectory:
 
 
 def segments(traj: Trajectory):
-    """The engine's pieces of a planned program (module docstring): (starts, durations, q0, delta) [s, rad]."""
+    """The engine's pieces of a planned program (module docstring): (starts, durations, q0, delta, accel)
+    [s, rad, rad/s^2]."""
     n, dt = len(traj.time), traj.dt
     k = np.arange(n, dtype=float)
     starts = (k - 0.5) * dt
@@ -135,7 +162,9 @@ def segments(traj: Trajectory):
     delta[-1] = 0.0
     q0 = traj.q - 0.5 * delta
     q0[-1] = traj.q[-1]
-    return starts, durations, q0, delta
+    accel = traj.qdd.copy()
+    accel[-1] = 0.0  # at rest
+    return starts, durations, q0, delta, accel
 
 
 class SampledTrajectory:
