@@ -315,3 +315,42 @@ def test_set_payload_takes_effect_at_its_time(tmp_path):
     early, late = float(t[int(0.5 * change / traj.dt)]), float(t[int((change + 0.2) / traj.dt)])
     assert program_payload_at(res.config, rec, early) == 0.5 and program_payload_at(res.config, rec, late) == 2.0
     assert robot_mass(res.config, 0.5).payload_kg == pytest.approx(robot_mass(res.config).payload_kg - 1.5)
+
+
+def test_the_safety_systems_momentum_counts_the_payload_in_force(tmp_path):
+    """The safety system's momentum (sum m_i |v_i|, sim.safety) reads the arm's masses from the model as
+    sim.payload leaves them, so a program's set_payload counts there as on a UR (the momentum limit counts the
+    payload in force): raising the payload body's mass from 0.5 to 2 kg adds 1.5 kg times its centre of mass's
+    speed, that speed from MuJoCo's centre-of-mass Jacobian (mj_jacBodyCom), to 1e-9."""
+    import mujoco
+
+    from vphri_mj.run.scene import PAYLOAD_BODY
+    from vphri_mj.run.simulate import Scenario
+    from vphri_mj.sim import safety
+
+    path = scenario(tmp_path, text=TWO_LOADS)
+    path.write_text(path.read_text() + "[safety]\nenabled = true\n")
+    sc = Scenario(resolve(scenario_io.load_scenario(path)))
+    p, _ = sc.components.safety
+    model, data = sc.plant.model, sc.plant.data
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
+    assert body in set(p.bodies.tolist())
+    data.qvel[sc.plant.dof_idx] = [0.3, -0.4, 0.5, 0.6, -0.7, 0.8]  # [rad/s]
+
+    def at(mass):
+        step = mass - float(model.body_mass[body])
+        model.body_mass[body] = mass
+        b = body
+        while b > 0:  # the subtree masses as MuJoCo's compiler (and sim.payload) keeps them
+            model.body_subtreemass[b] += step
+            b = int(model.body_parentid[b])
+        model.body_subtreemass[0] += step
+        mujoco.mj_forward(model, data)
+        jac = np.zeros((3, model.nv))
+        mujoco.mj_jacBodyCom(model, data, jac, None, body)
+        return safety.momentum(p, 0.0), float(np.linalg.norm(jac @ data.qvel))
+
+    light, v_light = at(0.5)
+    heavy, v_heavy = at(2.0)
+    assert v_light > 0.1 and v_heavy == pytest.approx(v_light, rel=1e-12)
+    assert heavy - light == pytest.approx(1.5 * v_light, rel=1e-9)

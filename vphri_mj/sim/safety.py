@@ -80,7 +80,7 @@ class Params(NamedTuple):
     site_body: int  # its body
     site_xpos: np.ndarray  # (nsite, 3) view of MjData.site_xpos
     bodies: np.ndarray  # the arm's moving bodies
-    body_mass: np.ndarray  # their masses [kg]
+    body_mass: np.ndarray  # (nbody,) view of MjModel.body_mass [kg] (a program's set_payload writes it: sim.payload)
     root_com: np.ndarray  # (nbody, 3) view of MjData.subtree_com
     body_root: np.ndarray  # each body's root body (MjModel.body_rootid)
     cvel: np.ndarray  # (nbody, 6) view of MjData.cvel
@@ -155,7 +155,7 @@ def build(model, data, dof_idx, site: int, joint_speed, limits, delay_steps, cat
         enabled=1, category=int(category), dt=float(dt), joint_speed=f(joint_speed), limits=f(limits),
         delay=np.asarray(delay_steps, np.int64).copy(), dof_idx=dof_idx, site=int(site),
         site_body=int(model.site_bodyid[site]), site_xpos=data.site_xpos, bodies=bodies,
-        body_mass=f(model.body_mass[bodies]), root_com=data.subtree_com,
+        body_mass=model.body_mass, root_com=data.subtree_com,
         body_root=np.asarray(model.body_rootid, np.int64).copy(), cvel=data.cvel, xipos=data.xipos,
         payload=float(payload), brake_torque=f(brake_torque),
         hold_torque=f(brake_torque if hold_torque is None else np.maximum(hold_torque, brake_torque)),
@@ -300,7 +300,7 @@ def momentum(p, flange_speed):
         v0 = p.cvel[b, 3] + w1 * d2 - w2 * d1
         v1 = p.cvel[b, 4] + w2 * d0 - w0 * d2
         v2 = p.cvel[b, 5] + w0 * d1 - w1 * d0
-        total += p.body_mass[j] * math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        total += p.body_mass[b] * math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     return total
 
 
