@@ -88,9 +88,10 @@ class Components(NamedTuple):
 
 def build_components(plant: Plant, joint: VirtualJoint, inverse: InverseDynamics, wall: WallSetup | None,
                      initial_deflection: np.ndarray, cfg: ScenarioConfig | None = None,
-                     program: np.ndarray | None = None) -> Components:
+                     program: np.ndarray | None = None, payload_part: tuple | None = None) -> Components:
     """The components of a run of `cfg`; without `cfg`, an open-loop run of the torque `program`
-    (n_steps, n) with ideal sensors (the control unit's parts are built but never called)."""
+    (n_steps, n) with ideal sensors (the control unit's parts are built but never called). `payload_part`:
+    sim.payload's component where the caller built it already (_payload), else built here."""
     n, dt = plant.n, plant.dt
     q0 = plant.q.copy() if cfg is None else np.asarray(cfg.trajectory.q0, float)
     limit = plant.torque_limit
@@ -117,7 +118,8 @@ def build_components(plant: Plant, joint: VirtualJoint, inverse: InverseDynamics
         program=prog, plant=(plant.joints(), plant.views()), sensors=sensors.build(resolution, dt, q0),
         spring=spring.build(joint, limit, dt, q0, initial_deflection, trig), trajectory=traj,
         dynamics=(inverse.params, inverse.new_state()), controller=ctl, reactions=rea, estimators=est, wall=wall_part,
-        safety=safety_system.component(plant, cfg), payload=_payload(plant, inverse, cfg))
+        safety=safety_system.component(plant, cfg),
+        payload=_payload(plant, inverse, cfg) if payload_part is None else payload_part)
 
 
 def _payload(plant: Plant, inverse: InverseDynamics, cfg: ScenarioConfig | None) -> tuple:
@@ -245,7 +247,8 @@ class Scenario:
                                   cfg.joint.rotor_speed_limits(rated, self.plant.n))
         self.inverse = lean_inverse(model, model.dof_jntid[self.plant.dof_idx], self.plant.qpos_idx,
                                     self.plant.dof_idx, self.armature, model_path(cfg.model), models.geomless)
-        _payload(self.plant, self.inverse, cfg)  # the program's first payload in both models (compiled: its heaviest)
+        # a program's payload component, its first payload written into both models now (compiled: its heaviest)
+        carried = _payload(self.plant, self.inverse, cfg)
         q0 = np.asarray(cfg.trajectory.q0, float)
         self.plant.reset(q0)
         # Case B starts at its static equilibrium (the rotor ahead by the deflection carrying gravity),
@@ -260,7 +263,7 @@ class Scenario:
         else:
             self.initial_deflection = zero
         self.components = build_components(self.plant, self.joint, self.inverse, self.wall, self.initial_deflection,
-                                           cfg)
+                                           cfg, payload_part=carried)
         names, guarded = tuple(p.name for p in self.wall.parts), cfg.safety.enabled
         self.signals = recorder.new_signals(self.plant.n, len(names), guarded)
         self.recording = Recording(recorder.columns(self.plant.n, names, guarded), cfg.n_steps,
