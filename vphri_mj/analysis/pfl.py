@@ -86,6 +86,11 @@ def robot_mass(cfg, program_payload_kg: float | None = None) -> RobotMass:
     return RobotMass(r.name, arm, carried, float(cfg.robot.payload_kg))
 
 
+def row_at(t: np.ndarray, time: float) -> int:
+    """The first recorded row at or after `time` [s] (within round-off), the last row past the recording's end."""
+    return min(int(np.searchsorted(t, time - 1e-12)), t.size - 1)
+
+
 def program_payload_at(cfg, rec, t_run: float | None) -> float | None:
     """The mass [kg] a program's set_payload lines had put on the flange at the run's time `t_run` [s] (as
     sim.payload carries it: the payload in force at the previous step's interpolation time); None for a task
@@ -94,7 +99,7 @@ def program_payload_at(cfg, rec, t_run: float | None) -> float | None:
     schedule = task_payloads(task, _robot(cfg), cfg.timestep) if task is not None else ()
     if not schedule or t_run is None or not rec["t"].size:
         return None
-    k = min(int(np.searchsorted(np.asarray(rec["t"]), t_run - 1e-12)), rec["t"].size - 1)
+    k = row_at(np.asarray(rec["t"]), t_run)
     t_interp = float(np.asarray(rec["t_interp"])[k - 1]) if k > 0 else 0.0
     return float([m for start, m, _ in schedule if start <= t_interp + PAYLOAD_EPS][-1])
 
@@ -163,8 +168,8 @@ def tcp_speeds(cfg, rec, parts: list[dict]) -> tuple[dict, list[float | None]]:
     speeds = speeds_of(model, kin, q, qd)
     t = np.asarray(rec["t"])
     touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0)
-    rows = [min(int(np.searchsorted(t, p["first_contact_time_s"] - 1e-12)), t.size - 1)
-            if p.get("first_contact_time_s") is not None else None for p in parts]
+    rows = [row_at(t, p["first_contact_time_s"]) if p.get("first_contact_time_s") is not None else None
+            for p in parts]
     wanted = ([int(touching[0])] if touching.size else []) + [k for k in rows if k is not None]
     at_row = dict(zip(wanted, speeds(np.array(wanted, np.int64)).tolist(), strict=True)) if wanted else {}
     peak = peak_speed(speeds, q, qd, reach_bounds(model, kin.joint_ids, kin.site))
