@@ -256,10 +256,8 @@ def test_a_region_s_worst_finding_names_trapped_and_invalid_runs_and_reads_true(
     """One cell of the body's verdict table: the worst of a region and mount's parts, OVER or within with the
     ratio printed to the digits that keep it on its side of 1 (1.004 is OVER, never "OVER 1.00"), the criterion and
     where; the runs that left a part trapped and those that were invalid, counted; untouched parts untested."""
-    from vphri_mj.studies.assess.report_summary import finding, reads
+    from vphri_mj.studies.assess.report_summary import finding
 
-    assert (reads(1.004), reads(0.9996), reads(1.0000004), reads(0.62)) == ("1.004", "1.00", "1.0000004", "0.62")
-    assert float(reads(1 + 1e-12)) > 1.0
     ws = [_worst("a", 0.5), _worst("b", 1.004, crit="force quasi-static", position="0.7 along"), _worst("c"),
           _worst("d", valid=False)]
     assert finding(ws, {"a"}) == "TRAPPED 1/4; OVER 1.004\u00a0x F q.-s. at 0.7; 1/4 invalid"
@@ -267,6 +265,7 @@ def test_a_region_s_worst_finding_names_trapped_and_invalid_runs_and_reads_true(
     assert finding([_worst("f", 2.9, crit="no transient contact")], set()) == \
         "OVER 2.90\u00a0x no contact permitted at 0.5"
     assert finding([_worst("c")], set()) == "not touched (untested)"
+    assert finding([_worst("e", 1 + 1e-12)], set()) == "OVER 1.000000000001\u00a0x F trans. at 0.5"  # 6 digits: repr
     assert finding([_worst("d", valid=False)], {"d"}) == "no valid run; 1/1 invalid"
 
 

@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..core.numbers import beside
 from ..robots.registry import robot
 from ..sim.loop import MAX_QACC, MAX_SPEED
 
@@ -147,19 +148,9 @@ def check(scenario) -> list[dict]:
     for mode in found:
         if mode["omega_dt"] > ACCURATE:
             log.warning("%s: stability number %s > %g, integrated coarsely; timestep <= %.3g s would resolve it",
-                        mode["mode"], above(mode["omega_dt"], ACCURATE), ACCURATE,
+                        mode["mode"], beside(mode["omega_dt"], ACCURATE), ACCURATE,
                         mode["max_stable_dt_s"] * ACCURATE / STABLE)
     return found
-
-
-def above(value: float, limit: float, digits: int = 2) -> str:
-    """`value` (> `limit`) printed with `digits` decimals, or as many more as it takes for the printed number to
-    read above `limit` ("0.5004", not "0.50", beside "> 0.5"); at most 12 (the full repr beyond)."""
-    for d in range(digits, 13):
-        text = f"{value:.{d}f}"
-        if float(text) > limit:
-            return text
-    return repr(value)
 
 
 def runaway(scenario, rec, step: int) -> list[dict]:

@@ -15,6 +15,7 @@ parts, and the per-part CSV the detail went to.
 
 from __future__ import annotations
 
+from ...core.numbers import beside
 from ...human.iso import REGIONS
 from ...human.pressure import FORBIDDEN
 from .assessment import Assessment, WorstEpisode
@@ -34,15 +35,6 @@ def held(final) -> set[str]:
             for p in run.parts if getattr(p, "released", None) is False}
 
 
-def reads(ratio: float, digits: int = 2) -> str:
-    """A ratio to a limit with the digits that keep it on its side of 1: "1.004" over, never "1.00"; at most 6."""
-    for d in range(digits, 7):
-        text = f"{ratio:.{d}f}"
-        if (float(text) > 1.0) == (ratio > 1.0):
-            return text
-    return repr(ratio)
-
-
 def finding(ws: list[WorstEpisode], trapped: set[str]) -> str:
     """The worst finding over the parts `ws` of one region and mount in one case (module docstring)."""
     valid = [w for w in ws if w.valid]
@@ -51,7 +43,8 @@ def finding(ws: list[WorstEpisode], trapped: set[str]) -> str:
         w = max(hit, key=lambda x: x.episode["ratio"])
         ratio = w.episode["ratio"]
         crit = SHORT.get(w.episode.get("governing_limit"), w.episode.get("governing_limit") or "?")
-        said = f"{'OVER' if ratio > 1.0 else 'within'} {reads(ratio)}\u00a0x {crit} at {w.position.split()[0]}"
+        said = (f"{'OVER' if ratio > 1.0 else 'within'} {beside(ratio, 1.0, most=6)}\u00a0x {crit} "
+                f"at {w.position.split()[0]}")
     elif valid:
         said = "not touched (untested)"
     else:
