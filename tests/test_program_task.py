@@ -85,13 +85,13 @@ def test_engine_reference_at_its_ticks_is_the_plan(stroke):
     q, qd, qdd = np.zeros(n), np.zeros(n), np.zeros(n)
     worst_q = worst_qd = worst_qdd = 0.0
     for k in range(0, len(traj.time) - 1, 7):
-        K.sampled(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
+        K.sampled(k * cfg.timestep, 1.0, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.accel, q, qd, qdd)
         worst_q = max(worst_q, float(np.abs(q - traj.q[k]).max()))
         worst_qd = max(worst_qd, float(np.abs(qd - traj.qd[k]).max()))
         worst_qdd = max(worst_qdd, float(np.abs(qdd - traj.qdd[k]).max()))
     assert worst_q < 1e-12 and worst_qd < 1e-9 and worst_qdd == 0.0
     assert np.abs(traj.qdd).max() > 1.0  # there is an acceleration to carry [rad/s^2]
-    K.sampled(100 * cfg.timestep, 0.5, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q, qd, qdd)
+    K.sampled(100 * cfg.timestep, 0.5, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.accel, q, qd, qdd)
     assert np.allclose(qdd, 0.25 * traj.qdd[100]) and np.allclose(qd, 0.5 * traj.qd[100])  # slowed: rate^2, rate
     assert build_for(resolve(vphri_mj.preset("ur5e-pick-place-A")).config, 1e-3)[0].accel.shape == (0, n)
     assert p.n_final == len(traj.time) - 1  # the clocks stop at the last sample, at rest

@@ -79,16 +79,25 @@ def polyval(c, x):
 
 
 @jit
-def trajectory(t, rate, t_final, q0, delta, c, c1, c2, q, qd, qdd):
-    """Desired state at interpolation time t (time scaling s of trajectory.py), advancing at `rate`."""
+def position_speed(t, rate, t_final, q0, delta, c, c1, q, qd):
+    """The desired q and qd of ``trajectory`` at interpolation time t; returns the normalised time tau and whether
+    t is inside the motion (0 < t < t_final), for the acceleration its caller computes."""
     tau = min(max(t / t_final, 0.0), 1.0)
-    s, s1, s2 = polyval(c, tau), polyval(c1, tau), polyval(c2, tau)
+    s, s1 = polyval(c, tau), polyval(c1, tau)
     inside = 0.0 < t < t_final
     v = rate * s1 / t_final if inside else 0.0
-    a = rate * rate * s2 / (t_final * t_final) if inside else 0.0
     for i in range(q.shape[0]):
         q[i] = q0[i] + s * delta[i]
         qd[i] = v * delta[i]
+    return tau, inside
+
+
+@jit
+def trajectory(t, rate, t_final, q0, delta, c, c1, c2, q, qd, qdd):
+    """Desired state at interpolation time t (time scaling s of trajectory.py), advancing at `rate`."""
+    tau, inside = position_speed(t, rate, t_final, q0, delta, c, c1, q, qd)
+    a = rate * rate * polyval(c2, tau) / (t_final * t_final) if inside else 0.0
+    for i in range(qdd.shape[0]):
         qdd[i] = a * delta[i]
 
 
@@ -112,12 +121,12 @@ def piecewise(t, rate, starts, durations, q0, delta, c, c1, c2, q, qd, qdd):
 
 
 @jit
-def sampled(t, rate, starts, durations, q0, delta, c, c1, c2, accel, q, qd, qdd):
+def sampled(t, rate, starts, durations, q0, delta, c, c1, accel, q, qd, qdd):
     """``piecewise`` with each segment's own acceleration (row i of accel, times rate^2, inside the segment; 0
     outside it): a sampled trajectory of linear pieces, whose time law has no s''."""
     i = segment(t, starts)
     local = t - starts[i]
-    trajectory(local, rate, durations[i], q0[i], delta[i], c, c1, c2, q, qd, qdd)
+    position_speed(local, rate, durations[i], q0[i], delta[i], c, c1, q, qd)  # its qdd is the sampled one below
     a = rate * rate if 0.0 < local < durations[i] else 0.0
     for j in range(qdd.shape[0]):
         qdd[j] = a * accel[i, j]

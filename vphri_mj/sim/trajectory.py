@@ -148,7 +148,7 @@ def desired(p, s, t_i1, t_i2, t_interp, q_d, qd_d, qdd_d):
     if p.accel.shape[0] == 0:
         K.piecewise(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, q_d, qd_d, qdd_d)
     else:
-        K.sampled(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.c2, p.accel, q_d, qd_d, qdd_d)
+        K.sampled(t_i, rate, p.starts, p.durations, p.q0, p.delta, p.c, p.c1, p.accel, q_d, qd_d, qdd_d)
     if s.override[1] != 0.0 and rate > 0.0:  # a changing override: d/dt (s u) = s^2 u' + (ds/dt) u
         for i in range(qd_d.shape[0]):
             qdd_d[i] += s.override[1] * qd_d[i] / s.override[0]
