@@ -285,7 +285,7 @@ def test_set_payload_takes_effect_at_its_time(tmp_path):
     15066 formula counts the mass in force at a contact's start (the previous step's task time, as the loop)."""
     import mujoco
 
-    from vphri_mj.analysis.pfl import program_payload_at, robot_mass
+    from vphri_mj.analysis.pfl import payload_changes, program_payload_at, robot_mass
     from vphri_mj.run.scene import PAYLOAD_BODY, payload_schedule
     from vphri_mj.run.simulate import Scenario
 
@@ -313,7 +313,10 @@ def test_set_payload_takes_effect_at_its_time(tmp_path):
     # the formula's m_L: the mass in force when a contact would begin, against the heaviest for the run
     t = np.asarray(rec["t"])
     early, late = float(t[int(0.5 * change / traj.dt)]), float(t[int((change + 0.2) / traj.dt)])
-    assert program_payload_at(res.config, rec, early) == 0.5 and program_payload_at(res.config, rec, late) == 2.0
+    changes = payload_changes(res.config)  # the analysis's schedule: the same changes, cog in the tool flange frame
+    assert [(t, m) for t, m, _ in changes] == [(0.0, 0.5), (change, 2.0)]
+    assert program_payload_at(changes, rec, early) == 0.5 and program_payload_at(changes, rec, late) == 2.0
+    assert program_payload_at((), rec, early) is None and program_payload_at(changes, rec, None) is None
     assert robot_mass(res.config, 0.5).payload_kg == pytest.approx(robot_mass(res.config).payload_kg - 1.5)
 
 

@@ -91,12 +91,16 @@ def row_at(t: np.ndarray, time: float) -> int:
     return min(int(np.searchsorted(t, time - 1e-12)), t.size - 1)
 
 
-def program_payload_at(cfg, rec, t_run: float | None) -> float | None:
-    """The mass [kg] a program's set_payload lines had put on the flange at the run's time `t_run` [s] (as
-    sim.payload carries it: the payload in force at the previous step's interpolation time); None for a task
-    without a payload schedule or without a time."""
-    task = getattr(cfg, "task", None)
-    schedule = task_payloads(task, _robot(cfg), cfg.timestep) if task is not None else ()
+def payload_changes(cfg) -> tuple:
+    """Scenario `cfg`'s program payload in time (robots.task.task_payloads: (from [s], m [kg], cog [m]) per change);
+    () for waypoints, a program that sets none, and a scenario without a task."""
+    return task_payloads(getattr(cfg, "task", None), _robot(cfg), cfg.timestep)
+
+
+def program_payload_at(schedule: tuple, rec, t_run: float | None) -> float | None:
+    """The mass [kg] a program's set_payload lines (`schedule`: payload_changes) had put on the flange at the
+    run's time `t_run` [s] (as sim.payload carries it: the payload in force at the previous step's interpolation
+    time); None for a task without a payload schedule or without a time."""
     if not schedule or t_run is None or not rec["t"].size:
         return None
     k = row_at(np.asarray(rec["t"]), t_run)
@@ -190,9 +194,10 @@ def summary(cfg, rec, parts: list[dict], pressure: dict | None = None) -> dict:
     (analysis.contact_pressure.pressure_speed: pfl_pressure_speed_m_s, pfl_safe_speed_m_s, pfl_speed_governed_by)."""
     run, at = tcp_speeds(cfg, rec, parts)
     touching = np.flatnonzero(np.asarray(rec["n_contacts"]) > 0) if rec["t"].size else np.zeros(0, int)
-    m = robot_mass(cfg, program_payload_at(cfg, rec, float(rec["t"][touching[0]]) if touching.size else None))
-    masses = [robot_mass(cfg, program_payload_at(cfg, rec, p.get("first_contact_time_s"))) for p in parts]
-    scheduled = bool(task_payloads(getattr(cfg, "task", None), _robot(cfg), cfg.timestep)) if parts else False
+    schedule = payload_changes(cfg)  # planned once: the run's payload and each part's are read from it
+    m = robot_mass(cfg, program_payload_at(schedule, rec, float(rec["t"][touching[0]]) if touching.size else None))
+    masses = [robot_mass(cfg, program_payload_at(schedule, rec, p.get("first_contact_time_s"))) for p in parts]
+    scheduled = bool(schedule) if parts else False
     extra = [pressure_speed(pressure[p["name"]], p["body_region"], p["mount"], mp.moving_mass_kg, mp.payload_kg)
              if pressure and p["name"] in pressure else {} for p, mp in zip(parts, masses, strict=True)]
     return {"robot": m.robot, "robot_moving_mass_kg": round(m.moving_mass_kg, 6), "payload_kg": round(m.payload_kg, 6),
