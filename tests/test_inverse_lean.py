@@ -60,3 +60,44 @@ def test_a_robot_tree_that_differs_keeps_the_copy():
     other = copy.deepcopy(lean)
     other.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_GRAVITY
     assert same_robot_tree(other, model, joints) is None
+
+
+def test_a_lean_model_with_the_runs_masses_but_another_tree_is_refused():
+    """sim.dynamics takes a file's lean model for a run with the same bodies and dofs only where its tree is the
+    run's exactly (same_dynamics): the same masses and inertias with a body under another parent, a joint of
+    another type or axis, a dof at another address, or a body moved (1e-12 m) are another robot's tau_hat, and the
+    run keeps the copy of its own model."""
+    import vphri_mj
+    from vphri_mj.robots import models
+    from vphri_mj.robots.assets import model_path
+    from vphri_mj.run.simulate import Scenario
+    from vphri_mj.scenario.resolve import resolve
+    from vphri_mj.sim.dynamics import InverseDynamics, same_dynamics
+
+    res = resolve(vphri_mj.preset("paper-A"))
+    sc = Scenario(res)
+    model, plant = sc.plant.model, sc.plant
+    path = model_path(res.config.model)
+
+    def taken(lean) -> bool:
+        inv = InverseDynamics(model, plant.qpos_idx, plant.dof_idx, sc.armature, source=path,
+                              lean_model=lambda _path: lean)
+        return inv.model is lean
+
+    lean = models.geomless(path)
+    assert lean.nbody == model.nbody and lean.nv == model.nv and same_dynamics(lean, model) and taken(lean)
+    j = [int(i) for i in model.dof_jntid[plant.dof_idx]]  # the robot's joints
+    b = int(model.jnt_bodyid[j[2]])  # the elbow's body, under the upper arm
+    changes = {"parent": lambda m: m.body_parentid.__setitem__(b, m.body_parentid[m.body_parentid[b]]),
+               "joint type": lambda m: m.jnt_type.__setitem__(j[2], mujoco.mjtJoint.mjJNT_SLIDE),
+               "joint axis": lambda m: m.jnt_axis.__setitem__(j[2], m.jnt_axis[j[2]][::-1].copy()),
+               "dof address": lambda m: m.jnt_dofadr.__setitem__(j[2], m.jnt_dofadr[j[1]]),
+               "dof's body": lambda m: m.dof_bodyid.__setitem__(plant.dof_idx[2], m.dof_bodyid[plant.dof_idx[1]]),
+               "body pose": lambda m: m.body_pos.__setitem__((b, 0), m.body_pos[b, 0] + 1e-12)}
+    for what, change in changes.items():
+        other = models.geomless(path)
+        change(other)
+        moving = model.body_mocapid < 0  # what the check was: the counts, the masses and inertias, all the same
+        assert np.allclose(other.body_mass[moving], model.body_mass[moving]) and np.allclose(
+            other.body_inertia[moving], model.body_inertia[moving]) and other.nv == model.nv, what
+        assert not same_dynamics(other, model) and not taken(other), what

@@ -18,11 +18,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ..sim.dynamics import InverseDynamics
-
-_BODY = ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia", "body_gravcomp",
-         "body_jntnum", "body_dofnum")
-_JOINT = ("jnt_type", "jnt_axis", "jnt_pos")
+from ..sim.dynamics import RNE_BODY, RNE_JOINT, InverseDynamics
 
 
 def _name(model, kind, i) -> str | None:
@@ -55,11 +51,11 @@ def same_robot_tree(lean: mujoco.MjModel, model: mujoco.MjModel, joint_ids) -> d
     for a, b in zip(ours, theirs, strict=True):
         if _name(model, B, model.body_parentid[a]) != _name(lean, B, lean.body_parentid[b]):
             return None
-        if not all(np.array_equal(getattr(model, f)[a], getattr(lean, f)[b]) for f in _BODY):
+        if not all(np.array_equal(getattr(model, f)[a], getattr(lean, f)[b]) for f in RNE_BODY):
             return None
         for k in range(int(model.body_jntnum[a])):
             ja, jb = int(model.body_jntadr[a]) + k, int(lean.body_jntadr[b]) + k
-            if not all(np.array_equal(getattr(model, f)[ja], getattr(lean, f)[jb]) for f in _JOINT):
+            if not all(np.array_equal(getattr(model, f)[ja], getattr(lean, f)[jb]) for f in RNE_JOINT):
                 return None
             joints[ja] = jb
     return joints if all(int(j) in joints for j in joint_ids) else None

@@ -87,12 +87,39 @@ def feedforward(p, s, mp_id, dp_id, q_d, qd_d, qdd_d, t_i, rate, fresh, out):
         rne(p, mp_id, dp_id, q_d, qd_d, qdd_d, out)
 
 
+#: What MuJoCo's recursive Newton-Euler (mj_kinematics, mj_comPos, mj_comVel, mj_rne) reads of a body and of a
+#: joint besides the state and the options: two models whose trees agree in these (and in the tree's shape and
+#: addresses) give the same tau_hat, bit for bit (run.inverse compares a robot's tree by them too).
+RNE_BODY = ("body_pos", "body_quat", "body_ipos", "body_iquat", "body_mass", "body_inertia", "body_gravcomp",
+            "body_jntnum", "body_dofnum")
+RNE_JOINT = ("jnt_type", "jnt_axis", "jnt_pos")
+#: The tree's shape and addresses: every body's parent, joints and dofs, every joint's body and qpos and dof
+#: addresses, every dof's body and parent dof.
+_SHAPE_BODY = ("body_parentid", "body_mocapid", "body_jntadr", "body_dofadr")
+_SHAPE_JOINT = ("jnt_bodyid", "jnt_qposadr", "jnt_dofadr")
+_SHAPE_DOF = ("dof_bodyid", "dof_parentid", "dof_jntid")
+
+
+def same_dynamics(lean: mujoco.MjModel, model: mujoco.MjModel) -> bool:
+    """Whether `lean` is `model`'s tree exactly, as its Newton-Euler reads it: the same bodies, joints, dofs and
+    qpos, every body under the same parent with the same joints and dofs at the same addresses and the same
+    RNE_BODY values, every joint the same RNE_JOINT values. A mocap body's pose, mass and inertia are left out:
+    it moves by mocap_pos, has no joint, hangs from the world, and its forces go there, to no dof. The options
+    (timestep, gravity, flags) and the armature are not compared: InverseDynamics gives the copy the model's."""
+    if (lean.nbody, lean.njnt, lean.nv, lean.nq) != (model.nbody, model.njnt, model.nv, model.nq):
+        return False
+    moving = model.body_mocapid < 0
+    return (all(np.array_equal(getattr(lean, f), getattr(model, f)) for f in _SHAPE_BODY + _SHAPE_JOINT + _SHAPE_DOF)
+            and all(np.array_equal(getattr(lean, f)[moving], getattr(model, f)[moving]) for f in RNE_BODY)
+            and all(np.array_equal(getattr(lean, f), getattr(model, f)) for f in RNE_JOINT))
+
+
 class InverseDynamics:
     """The contact-free copy of a model and tau_hat on it (``__call__``), for the loop and for Python.
 
     With `source` (the model's MJCF path) the copy is built without geoms and sites (faster, same
-    dynamics for models whose bodies all have explicit inertials, which is checked; `lean_model` builds
-    it, a fresh model each call); otherwise it is a deep copy."""
+    dynamics for models whose bodies all have explicit inertials; `lean_model` builds it, a fresh model each
+    call), where its tree is the model's exactly (``same_dynamics``); otherwise it is a deep copy."""
 
     def __init__(self, model: mujoco.MjModel, qpos_idx: np.ndarray, dof_idx: np.ndarray, armature: np.ndarray,
                  source=None, lean_model=geomless_model):
@@ -102,12 +129,9 @@ class InverseDynamics:
                 lean = lean_model(source)  # geomless_model, or a cache of its models (robots/models.py)
             except ValueError:  # a body whose mass comes from its geoms (a user's MJCF): keep the copy
                 lean = None
-            moving = model.body_mocapid < 0  # mocap bodies (the wall) carry no dynamics
-            same = lean is not None and lean.nv == model.nv and lean.nbody == model.nbody and np.allclose(
-                lean.body_inertia[moving], model.body_inertia[moving]) and np.allclose(
-                lean.body_mass[moving], model.body_mass[moving])
-            if same:
+            if lean is not None and same_dynamics(lean, model):
                 lean.opt.timestep, lean.opt.gravity[:] = model.opt.timestep, model.opt.gravity
+                lean.opt.disableflags, lean.opt.enableflags = model.opt.disableflags, model.opt.enableflags
                 lean.dof_armature[:] = model.dof_armature
                 self.model = lean
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
