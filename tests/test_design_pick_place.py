@@ -9,26 +9,16 @@ placement (place_hand: full runs of both cases per tried height) is checked on t
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
+from scripts_module import load_script
 
 import vphri_mj
 
-ROOT = Path(__file__).resolve().parent.parent
 #: The paper's Kmax rule rounds to 0.5 Nm/rad (robots.derive.paper_kmax), so a change of the joint waypoints the
 #: size of rounding can move a value by one step: the Panda's joint 3 is 198.5 from the script and 198.0 in its
 #: shipped presets, written before the IK was made continuous (docs/design-notes.md, "Across machines"); the
 #: presets keep their reviewed value (tests/test_golden.py), the script may differ by that one step.
 KMAX_STEP = 0.5
-
-
-def _design():
-    spec = importlib.util.spec_from_file_location("design_pick_place", ROOT / "scripts" / "design_pick_place.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _kmax(line: str) -> list[float]:
@@ -37,7 +27,7 @@ def _kmax(line: str) -> list[float]:
 
 @pytest.mark.parametrize("name", ["ur3", "ur3e", "ur5e", "ur10e", "panda"])
 def test_the_script_writes_the_shipped_presets(name):
-    d = _design()
+    d = load_script("design_pick_place")
     k = d.kmax(d.scenario(name, "B"))
     for case in ("A", "B"):
         cfg = vphri_mj.preset(f"{name}-pick-place-{case}")
@@ -62,7 +52,7 @@ def test_the_script_writes_the_shipped_presets(name):
 def test_the_hand_is_placed_where_the_ur3_presets_have_it():
     """place_hand's rule on the UR3: the highest of HAND_TOPS touched on the descent at which both cases are
     valid runs (without the safety system) is the shipped hand's, 0 mm below the flange's place height."""
-    d = _design()
+    d = load_script("design_pick_place")
     wall, touch = d.place_hand("ur3", d.kmax(d.scenario("ur3", "B")))
     shipped = vphri_mj.preset("ur3-pick-place-B").wall
     assert wall.pos == shipped.pos and wall.euler == shipped.euler and wall.size == shipped.size

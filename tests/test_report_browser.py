@@ -12,7 +12,6 @@ browser has not been tested.
 from __future__ import annotations
 
 import contextlib
-import importlib.util
 import os
 import re
 import subprocess
@@ -20,22 +19,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from scripts_module import load_script
 from test_report_html import CASES, REGIONS, sample_report
 
 from vphri_mj.report.html import write_html
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _script():
-    """scripts/report_screenshot.py as a module: the launch flags, viewport and screenshot are shared."""
-    spec = importlib.util.spec_from_file_location("report_screenshot", ROOT / "scripts" / "report_screenshot.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-shot = _script()
+shot = load_script("report_screenshot")  # the launch flags, viewport and screenshot are shared
 
 
 def _need_browser():

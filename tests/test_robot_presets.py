@@ -10,31 +10,22 @@ detected; with it, B's impact peak is the damped one-mass model's (tests/test_wa
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from scripts_module import load_script
 
 import vphri_mj
 from vphri_mj.report import palette
 from vphri_mj.robots.registry import robot
 from vphri_mj.sim.trajectory import PolynomialTrajectory
 
-ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ("ur3e", "ur5e", "ur10e", "panda")
 CASES = ("A", "B", "B-physical")
 PRESETS = [f"{r}-{c}" for r in ROBOTS for c in CASES]
 FRACTION = 0.54  # paper-B's first contact, 1.08 s of T_f = 2 s
-
-
-def _design():
-    spec = importlib.util.spec_from_file_location("design_robot_wall", ROOT / "scripts" / "design_robot_wall.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_every_robot_has_its_three_presets_and_they_are_the_cases():
@@ -64,13 +55,13 @@ def test_the_desired_motion_touches_the_wall_at_the_design_time(name):
     and the preset rounds the wall to 0.1 mm and 1e-4 rad; at the contact the flange moves 0.3-0.8 m/s,
     so the rounding moves the touch by at most 0.2 ms: the touch is within one 0.5 ms sample plus that."""
     cfg = vphri_mj.preset(name)
-    touch = _design().first_touch(cfg, cfg.wall, dt=1e-4)
+    touch = load_script("design_robot_wall").first_touch(cfg, cfg.wall, dt=1e-4)
     assert abs(touch - FRACTION * cfg.trajectory.t_final) <= 0.7e-3
 
 
 def _flange_speed(cfg, t: float) -> float:
     """The flange's speed [m/s] along the desired trajectory at t (finite difference over 1 ms)."""
-    design = _design()
+    design = load_script("design_robot_wall")
     kin = design.Kinematics(cfg)
     pos = []
     for s in (t - 5e-4, t + 5e-4):
@@ -163,7 +154,7 @@ def test_the_rule_reproduces_paper_b_wall_on_the_ur3():
     """design_robot_wall.py is design_paper_wall.py with lengths in units of the reach: on the UR3
     (reach 0.5 m) and paper-B's motion it places paper-B's wall, to the preset's 4 printed decimals
     (rounding: 5e-5 m and 5e-5 rad, and the bisection's 2^-30 of its bracket is far below that)."""
-    design = _design()
+    design = load_script("design_robot_wall")
     cfg = vphri_mj.preset("paper-B")
     wall = design.design_wall(cfg, robot("ur3").reach_m)
     assert np.allclose(wall.pos, cfg.wall.pos, atol=6e-5) and np.allclose(wall.size, cfg.wall.size, atol=6e-5)

@@ -3,26 +3,16 @@ courses against ours"): the start option joint.start, the extraction of scripts/
 the paper's marks on Fig. 8 and 9."""
 
 import dataclasses
-import importlib.util
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from scripts_module import load_script
 
 import vphri_mj
 from vphri_mj.core.errors import ConfigError
 from vphri_mj.report import figures
 from vphri_mj.run.simulate import Scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("timecourse", ROOT / "scripts" / "timecourse.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _start(name: str, start: str, reaction: str | None = None):
@@ -116,7 +106,7 @@ def test_rotor_zero_start_shows_the_first_zone_on_q1():
 
 
 def test_extraction_marks_where_k1_leaves_0_9_kmax_and_reaches_kmin(paper_b):
-    tc = _script()
+    tc = load_script("timecourse")
     out = tc.times(paper_b)
     cfg = paper_b.config
     # The deflection at which Eq. 11's middle branch, Kmin sin 4d + Kmax cos 3d, gives 0.9 Kmax on q1,
@@ -164,7 +154,7 @@ def test_fig8_and_fig9_mark_the_papers_times(paper_b, monkeypatch, tmp_path):
 
 
 def test_the_papers_own_course_is_like_the_paper_and_the_presets_are_not(paper_b):
-    tc = _script()
+    tc = load_script("timecourse")
     c = tc.PAPER["contact_s"]
     paper = {"leave_after_contact_s": tc.PAPER["k_leaves_0.9kmax_s"] - c,
              "kmin_after_contact_s": tc.PAPER["k_reaches_kmin_s"] - c,
