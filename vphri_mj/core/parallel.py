@@ -45,6 +45,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
+from typing import Any
 
 #: How long stop() waits in all for the workers and the pool's manager thread [s]. A worker ends within
 #: milliseconds of SIGTERM (the loop installs no SIGTERM handler), so this bound is only reached by a
@@ -66,24 +67,36 @@ class SigintHold:
 
 
 @contextlib.contextmanager
+def sigint_handler(handler: Callable) -> Iterator[Any]:
+    """The block with `handler` as SIGINT's handler, the one in place before restored when it ends (and
+    yielded); outside the main thread (where Python cannot set handlers) the block runs unchanged, and
+    None is yielded."""
+    if threading.current_thread() is not threading.main_thread():
+        yield None
+        return
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield previous
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
 def hold_sigint(deliver: bool = True) -> Iterator[SigintHold]:
     """Hold Ctrl-C (SIGINT) for the block: a SIGINT that arrives is only remembered, and when the block
     ends it is delivered again to the handler that was in place (``deliver``; usually a
     KeyboardInterrupt) or only reported in ``.received`` (``deliver=False``, for clean-up that must
     finish). Outside the main thread (where Python cannot set handlers) the block runs unchanged."""
     hold = SigintHold()
-    if threading.current_thread() is not threading.main_thread():
-        yield hold
-        return
 
     def remember(signum, frame):
         hold.received = True
 
-    previous = signal.signal(signal.SIGINT, remember)
+    previous = None
     try:
-        yield hold
-    finally:
-        signal.signal(signal.SIGINT, previous)
+        with sigint_handler(remember) as previous:
+            yield hold
+    finally:  # the handler in place again: deliver what was held to it
         if hold.received and deliver:
             signal.raise_signal(signal.SIGINT)
         elif hold.received and hasattr(previous, "note"):
@@ -98,9 +111,6 @@ def sigint_once() -> Iterator[SigintHold]:
     included, and an impatient user presses Ctrl-C twice. Outside the main thread the block runs
     unchanged."""
     hold = SigintHold()
-    if threading.current_thread() is not threading.main_thread():
-        yield hold
-        return
     count = [0]
 
     def note():
@@ -116,11 +126,8 @@ def sigint_once() -> Iterator[SigintHold]:
             raise KeyboardInterrupt
 
     once.note = note
-    previous = signal.signal(signal.SIGINT, once)
-    try:
+    with sigint_handler(once):
         yield hold
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 #: How often a worker's watchdog checks that its parent is alive [s] (where the kernel cannot tell it).
