@@ -391,6 +391,17 @@ def _by_hand(scales, runs):
     return best
 
 
+def _check_entry(entry, scales, runs, verdict: int):
+    """A risk map entry against its position's runs (in `scales` order): its highest safe scaling is the one found
+    by hand, and its forces are the verdict run's, runs[verdict] (blank for an invalid one)."""
+    expected = _by_hand(scales, runs)
+    assert entry["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
+    if runs[verdict]["valid"] == "True":
+        assert float(entry["peak_contact_force_N"]) == float(runs[verdict]["peak_contact_force_N"])
+    else:
+        assert entry["peak_contact_force_N"] == "" and entry["valid"] == "False"
+
+
 @pytest.mark.slow
 def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     distributed = pytest.importorskip("distributed")
@@ -406,12 +417,7 @@ def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     assert start["status"] == "failed" and "starts inside" in start["note"]
     assert mid["status"] == "ok" and mid["speed_scales_tried"] == "1 2"
     runs = [r for r in _read(tmp_path / "local" / "results.csv") if r["wall.pos.along"] == "0.5"]
-    expected = _by_hand([1.0, 2.0], runs)
-    assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
-    if runs[0]["valid"] == "True":  # the verdict run's forces (blank for an invalid one)
-        assert float(mid["peak_contact_force_N"]) == float(runs[0]["peak_contact_force_N"])
-    else:
-        assert mid["peak_contact_force_N"] == "" and mid["valid"] == "False"  # scaling 1: T_f 2 s
+    _check_entry(mid, [1.0, 2.0], runs, verdict=0)  # the verdict run: scaling 1, T_f 2 s
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda *_: None)
@@ -476,12 +482,7 @@ def test_a_task_base_with_its_speed_scale_axis(tmp_path):
     assert mid["status"] == "ok" and mid["speed_scales_tried"] == "0.3 0.5"
     assert mid["verdict_speed_scale"] == "0.5"  # the preset's own speed scaling
     runs = [r for r in _read(tmp_path / "out" / "results.csv") if r["wall.pos.along"] == "0.45"]
-    expected = _by_hand([0.3, 0.5], runs)
-    assert mid["highest_safe_speed_scale"] == ("" if expected is None else repr(expected))
-    if runs[1]["valid"] == "True":  # the verdict run's forces (blank for an invalid one)
-        assert float(mid["peak_contact_force_N"]) == float(runs[1]["peak_contact_force_N"])
-    else:
-        assert mid["peak_contact_force_N"] == "" and mid["valid"] == "False"
+    _check_entry(mid, [0.3, 0.5], runs, verdict=1)  # the verdict run: the preset's own scaling
 
 
 def test_a_mount_axis_keeps_the_mounts_apart():
