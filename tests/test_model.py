@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 import pytest
+from transforms import rx, rz, tr
 
 import vphri_mj
 from vphri_mj import JOINT_NAMES
@@ -10,23 +11,6 @@ from vphri_mj.core.errors import NameLookupError
 from vphri_mj.robots import assets
 from vphri_mj.sim import naming
 from vphri_mj.sim.naming import joint_qpos, object_id
-
-
-def rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def tr(x, y, z):
-    t = np.eye(4)
-    t[:3, 3] = [x, y, z]
-    return t
-
 
 # The paper's Table 1 (modified DH, Khalil): alpha_{i-1} [rad], a_{i-1} [m], r_i [m].
 TABLE1 = [(0, 0, -0.2481), (-np.pi / 2, 0, 0), (0, 0.24365, 0), (0, 0.21325, 0.11235),

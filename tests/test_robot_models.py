@@ -7,7 +7,8 @@ Dynamics: UR's link masses and centres of mass (standard-DH link frames); Gaz et
 speeds as listed in Universal_Robots_ROS2_Description config/<robot>/joint_limits.yaml, UR's 5 rad/s^2
 acceleration limits of Universal_Robots_ROS2_Driver's ur_moveit_config joint_limits.yaml; Franka's
 joint position, speed, acceleration and torque limits. None of the model files' numbers is read back to build an
-expected value: every expectation comes from the tables below and the DH formulas in this file.
+expected value: every expectation comes from the tables below and the DH formulas in this file (their
+elementary transforms in tests/transforms.py, written for the tests too).
 """
 
 from dataclasses import dataclass
@@ -15,27 +16,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import pytest
+from transforms import rx, rz, tr
 
 import vphri_mj
 
 PI = np.pi
 G = 9.81  # [m/s^2], MuJoCo's default gravity, which the models keep (checked below)
-
-
-def rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def tr(x, y, z):
-    t = np.eye(4)
-    t[:3, 3] = [x, y, z]
-    return t
 
 
 def standard_dh(table, q):
