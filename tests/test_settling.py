@@ -3,12 +3,12 @@
 import dataclasses
 import math
 
-import mujoco
 import numpy as np
 import pytest
+from test_joint import one_joint
 
 import vphri_mj
-from vphri_mj import ConstantStiffness, Plant, VirtualJoint, resolve
+from vphri_mj import ConstantStiffness, VirtualJoint, resolve
 from vphri_mj.analysis.settling import settling_time
 from vphri_mj.core.errors import ConfigError, SimulationError
 from vphri_mj.run.simulate import run_open_loop
@@ -16,24 +16,12 @@ from vphri_mj.run.stability import damping_rate, largest_stable_dt
 from vphri_mj.scenario.config import JointConfig, ScenarioConfig, TrajectoryConfig
 from vphri_mj.sim.joint import damping_for_ratio, link_mode
 
-ONE_JOINT = """
-<mujoco>
-  <option timestep="{dt}" integrator="implicitfast" gravity="0 0 0"/>
-  <worldbody>
-    <body name="link">
-      <joint name="j" type="hinge" axis="0 1 0" armature="0"/>
-      <inertial pos="0 0 0" mass="1.0" diaginertia="0.01 0.01 0.01"/>
-    </body>
-  </worldbody>
-  <actuator><motor name="j" joint="j" ctrlrange="-1000 1000"/></actuator>
-</mujoco>
-"""
-LINK = 0.01  # the link's inertia about the hinge [kg m^2]
+LINK = 0.01  # the link's inertia about the hinge [kg m^2] (test_joint.one_joint's)
 
 
 def two_inertia(dt, k, b, ds, d0=0.1, duration=1.0):
     """Rotor b and link LINK on a spring k with damping ds, released from deflection d0, no torque."""
-    plant = Plant(mujoco.MjModel.from_xml_string(ONE_JOINT.format(dt=dt)), joint_names=("j",))
+    plant = one_joint(dt)  # no gravity, no armature, its centre of mass on the hinge
     plant.reset(np.zeros(1))
     joint = VirtualJoint(ConstantStiffness(k=(k,)), rotor_inertia=(b,), damping=(ds,))
     return run_open_loop(plant, joint, np.zeros((int(round(duration / dt)), 1)), deflection=np.array([d0]))
