@@ -9,6 +9,7 @@ import json
 import math
 
 import pytest
+from dask_cluster import local_cluster
 
 import vphri_mj
 from vphri_mj import resolve
@@ -184,10 +185,9 @@ def test_the_recommendation_s_contacts_are_in_the_place_segment(assessed):
 def test_a_dask_scheduler_gives_the_local_assessment(assessed, tmp_path):
     """--scheduler: the same searches on a real Dask LocalCluster (two worker processes) as on local
     processes: the same runs, scales, verdicts and recommendation (each run is deterministic)."""
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     cfg, (_, local, _) = assessed
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with local_cluster() as cluster:
         _, dask, a = write_assessment(cfg, tmp_path / "dask", cases=("B",), tol=0.3,
                                            scheduler=cluster.scheduler_address)
 

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from dask_cluster import local_cluster
 from test_figures import check_layout
 
 from vphri_mj.core.errors import ConfigError
@@ -404,7 +405,7 @@ def _check_entry(entry, scales, runs, verdict: int):
 
 @pytest.mark.slow
 def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     sweep = sweep_from_dict(TINY)
     local = run_sweep(sweep, tmp_path / "local", workers=2, log=lambda *_: None)
     assert local["complete"] and local["runs"] == 4
@@ -418,8 +419,7 @@ def test_a_tiny_risk_map_end_to_end_locally_and_on_dask(tmp_path):
     assert mid["status"] == "ok" and mid["speed_scales_tried"] == "1 2"
     runs = [r for r in _read(tmp_path / "local" / "results.csv") if r["wall.pos.along"] == "0.5"]
     _check_entry(mid, [1.0, 2.0], runs, verdict=0)  # the verdict run: scaling 1, T_f 2 s
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with local_cluster() as cluster:
         dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda *_: None)
     assert dask["complete"]
     for name in ("results.csv", "risk_map.csv"):

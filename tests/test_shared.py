@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from dask_cluster import local_cluster
 
 from vphri_mj.run.simulate import Scenario
 from vphri_mj.scenario.resolve import load_resolved
@@ -86,13 +87,12 @@ def test_the_table_is_the_same_with_and_without_full_runs(tmp_path):
 @pytest.mark.slow
 def test_shared_runs_on_dask_give_the_table_of_full_runs(tmp_path):
     """Work units are groups on Dask too (the free motion made on the worker): the table is that of full runs."""
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     doc = {**SAMPLE, "axis": [{"key": "wall.pos", "grid": {"along": [0.55], "across": [-0.08, 0.0], "up": [0.0]}},
                               *SAMPLE["axis"][1:3], {"key": "case", "values": ["A", "B"]}, SAMPLE["axis"][4]]}
     sweep = sweep_from_dict(doc)
     full_run = run_sweep(sweep, tmp_path / "full", workers=1, log=lambda s: None, full_runs=True)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with local_cluster() as cluster:
         dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda s: None)
     assert dask["complete"] and dask["steps_skipped"] > 0 and dask["runs_ended_early"] >= 1
     assert dask["steps_run"] + dask["steps_skipped"] == full_run["steps_run"]

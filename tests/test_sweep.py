@@ -6,6 +6,7 @@ import json
 import math
 
 import pytest
+from dask_cluster import local_cluster
 
 import vphri_mj
 from vphri_mj.core.errors import ConfigError
@@ -32,12 +33,11 @@ def table(path):
 
 @pytest.mark.slow
 def test_local_and_dask_give_identical_tables(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     sweep = sweep_from_dict(SMALL)
     local = run_sweep(sweep, tmp_path / "local", workers=2, log=lambda *_: None)
     assert local["complete"] and local["failed_total"] == 0
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with local_cluster() as cluster:
         dask = run_sweep(sweep, tmp_path / "dask", scheduler=cluster.scheduler_address, log=lambda *_: None)
     assert dask["complete"]
     rows = table(tmp_path / "local" / "results.csv")
