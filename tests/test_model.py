@@ -39,15 +39,22 @@ def ur3():
     return vphri_mj.load_model("ur3/ur3")
 
 
+def random_poses(model, data, seed: int, count: int):
+    """`count` joint angle vectors drawn uniformly in [-pi, pi] [rad] (seeded), each set in `data` with its
+    kinematics computed before it is yielded."""
+    qadr = joint_qpos(model)
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        data.qpos[qadr] = q
+        mujoco.mj_kinematics(model, data)
+        yield q
+
+
 def test_flange_matches_table1_forward_kinematics(ur3):
     data = mujoco.MjData(ur3)
     site = object_id(ur3, "site", "attachment_site")
-    qadr = joint_qpos(ur3)
-    rng = np.random.default_rng(7)
-    for _ in range(25):
-        q = rng.uniform(-np.pi, np.pi, 6)
-        data.qpos[qadr] = q
-        mujoco.mj_kinematics(ur3, data)
+    for q in random_poses(ur3, data, seed=7, count=25):
         expected = fk_table1(q)
         np.testing.assert_allclose(data.site_xpos[site], expected[:3, 3], atol=1e-6)
         np.testing.assert_allclose(data.site_xmat[site].reshape(3, 3), expected[:3, :3], atol=1e-6)
@@ -63,12 +70,7 @@ def test_zero_configuration_is_stretched_out_horizontally(ur3):
 
 def test_centres_of_mass_match_ur_datasheet(ur3):
     data = mujoco.MjData(ur3)
-    qadr = joint_qpos(ur3)
-    rng = np.random.default_rng(3)
-    for _ in range(10):
-        q = rng.uniform(-np.pi, np.pi, 6)
-        data.qpos[qadr] = q
-        mujoco.mj_kinematics(ur3, data)
+    for q in random_poses(ur3, data, seed=3, count=10):
         t = np.eye(4)
         for i, ((d, a, alpha), th) in enumerate(zip(UR_DH, q, strict=False)):
             t = t @ rz(th) @ tr(0, 0, d) @ tr(a, 0, 0) @ rx(alpha)
