@@ -94,7 +94,8 @@ def row_at(t: np.ndarray, time: float) -> int:
 def payload_changes(cfg) -> tuple:
     """Scenario `cfg`'s program payload in time (robots.task.task_payloads: (from [s], m [kg], cog [m]) per change);
     () for waypoints, a program that sets none, and a scenario without a task."""
-    return task_payloads(getattr(cfg, "task", None), _robot(cfg), cfg.timestep)
+    task = getattr(cfg, "task", None)
+    return task_payloads(task, _robot(cfg), cfg.timestep) if task is not None else ()
 
 
 def program_payload_at(schedule: tuple, rec, t_run: float | None) -> float | None:
