@@ -146,6 +146,22 @@ def test_a_part_clamped_at_the_end_is_trapped_not_within():
     assert rows[1][7] == "within: force transient (wall)"
 
 
+def test_a_part_struck_again_and_again_says_how_often():
+    """A part struck several times (case B's wrist bouncing on a clamped hand: seven transient episodes, none
+    detected) is judged by its worst strike, and its finding says how many there were; one episode, nothing
+    added."""
+    a = synthetic()
+    final = a.finals["B"]
+    run = final.runs["B"]
+    eps = tuple(EpisodeRecord(k, 5.458 + 0.15 * k, 5.458 + 0.15 * k, True, 0.401, "force transient", True, None,
+                              dict(HAND_EPISODE, start_s=5.458 + 0.15 * k)) for k in range(3))
+    part = dataclasses.replace(run.parts[0], episodes=eps)
+    struck = dataclasses.replace(a, finals={**a.finals, "B": dataclasses.replace(
+        final, runs={"B": dataclasses.replace(run, parts=(part,))})})
+    assert region_rows(struck)["hand"][1][7] == "within: force transient (wall); 3 contact episodes"
+    assert region_rows(a)["hand"][1][7] == "within: force transient (wall)"
+
+
 def test_both_limits_per_region():
     """Every criterion's worst value beside its limit (Annex A's hand: 280 N transient and 140 N quasi-static when
     clamped, 380 and 190 N/cm² of pressure), not only the governing one."""

@@ -91,8 +91,9 @@ def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tu
     """Per body region its rows, one per mount and case, at the recommended speeds: both limits of force and
     pressure (transient and quasi-static) beside the worst value of each over the region's body parts (with
     generated parts: over the positions along the task), the margin to the governing limit and where it is
-    found; a part still clamped at the run's end is named (trapped), never "within"; an invalid run is no
-    verdict and is counted, never drawn on."""
+    found, and how many contact episodes the worst part's run had where more than one (a part struck again and
+    again: every strike is judged, the worst shown); a part still clamped at the run's end is named (trapped),
+    never "within"; an invalid run is no verdict and is counted, never drawn on."""
     notes = notes or Notes()
     out: dict[str, list[tuple]] = {}
     generated = a.parts is not None
@@ -120,6 +121,9 @@ def region_rows(a: Assessment, notes: Notes | None = None) -> dict[str, tuple[tu
                 if crit == FORBIDDEN:  # a free skull or face touched: over whatever the force (iso.forbidden)
                     crit = "no contact permitted"
                 finding = f"{'within' if w.episode['ratio'] <= 1.0 else 'OVER'}: {crit} ({w.position})"
+                struck = len(_episodes(final, w))  # a part struck again and again: each strike judged, all counted
+                if struck > 1:
+                    finding += f"; {struck} contact episodes"
             elif valid:
                 margin, finding = None, "not touched (untested)"
             else:
@@ -139,7 +143,8 @@ REGION_HEADER = ("mount", "case", *(h for h, *_ in PHASES), "margin [-]", "findi
 
 CAPTION = ("each criterion's worst simulated value / its limit at the recommended speeds (F: force, p: pressure; "
            "trans.: transient, q.-s.: quasi-static), the margin to the governing limit (1 - worst / limit), the "
-           "finding (within or OVER, the governing criterion, where), and the valid and invalid runs")
+           "finding (within or OVER, the governing criterion, where; how many contact episodes the part had where more "
+           "than one, each judged by its own limits), and the valid and invalid runs")
 
 
 def region_table(a: Assessment, notes: Notes) -> Table:
