@@ -14,6 +14,7 @@ from ..sim.trajectory import Params, PiecewiseTrajectory, Segments, State, build
 from .kinematics import flange_positions, kinematics
 from .program import task as program_task
 from .registry import robot
+from .task import program_outline as program_outline_of
 from .task import program_trajectory, task_segments
 
 
@@ -54,6 +55,14 @@ def program(cfg):
     if getattr(cfg, "task", None) is None or cfg.task.program is None:
         return None
     return program_trajectory(cfg.task, _robot(cfg), cfg.timestep)
+
+
+def program_outline(cfg):
+    """``program``'s run time, windows and last sample (robots.program.task.Outline), None for any other
+    scenario: from the plan this process made of the same task if any, without its samples."""
+    if getattr(cfg, "task", None) is None or cfg.task.program is None:
+        return None
+    return program_outline_of(cfg.task, _robot(cfg), cfg.timestep)
 
 
 def path(cfg) -> PiecewiseTrajectory:

@@ -169,11 +169,17 @@ def program_trajectory(task, r, dt: float):
     return program_task.planned(task.program, r, task.home, dt, task.segment_speed_scales)
 
 
+def program_outline(task, r, dt: float):
+    """``program_trajectory``'s run time, windows and last sample (robots.program.task.Outline), from the plan
+    this process made of the same task if any (kept for every plan, where the samples are kept for a few)."""
+    return program_task.outline(task.program, r, task.home, dt, task.segment_speed_scales)
+
+
 def resolve_program(task, r, dt: float):
     """A program task with its run time (task.durations: one number) filled in; a given one must be it."""
     import dataclasses
 
-    end = program_trajectory(task, r, dt).t_final
+    end = program_outline(task, r, dt).t_final
     if task.durations is not None and not same_derived(task.durations[0], end):
         raise ConfigError(f"task.durations: {task.durations[0]} s is not the run time of the program "
                           f"{task.program} ({end} s at the timestep {dt} s): the program, "
@@ -195,7 +201,7 @@ def task_payloads(task, r, dt: float) -> tuple:
     [m] in the tool flange frame) per change); () for waypoints and a program that sets none."""
     if task is None or task.program is None or task_payload(task)[0] <= 0.0:
         return ()
-    return program_task.payloads(program_trajectory(task, r, dt))
+    return program_task.payloads(program_outline(task, r, dt))
 
 
 def task_tcp(task):
@@ -210,7 +216,7 @@ def task_tcp(task):
 def final_joints(task, r, dt: float) -> tuple[float, ...]:
     """Where a resolved task ends [rad]: its last joint waypoint (home with return_home), a program's last sample."""
     if task.program is not None:
-        return tuple(float(v) for v in program_trajectory(task, r, dt).q[-1])
+        return program_outline(task, r, dt).q_end
     return tuple(float(v) for v in joint_path(task)[-1])
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import threading
 from pathlib import Path
 
 import mujoco
@@ -81,7 +82,7 @@ def payload(program: Program) -> tuple[float, tuple[float, float, float]]:
     return float(best.mass), tuple(float(c) for c in best.cog)
 
 
-def payloads(traj: Trajectory) -> tuple[tuple[float, float, tuple[float, float, float]], ...]:
+def payloads(traj: Trajectory | Outline) -> tuple[tuple[float, float, tuple[float, float, float]], ...]:
     """The payload a planned program carries, in time: (from [s] on the program's clock, m [kg], cog [m] in the
     flange frame) per change, the first from 0 (the first move's payload: set before it); a change where the
     first move after its set_payload line starts (its window's start). A set_payload after the last move changes
@@ -108,8 +109,35 @@ def tcp(program: Program) -> Pose:
     return active
 
 
+@dataclasses.dataclass(frozen=True)
+class Outline:
+    """What a planned program is besides its samples: its run time [s], each move's window (robots.moves: its
+    start, end, name, line and payload) and its last joint sample [rad]. Resolving a scenario (the run time),
+    its segments' windows and its payload in time read only these."""
+
+    t_final: float
+    windows: tuple
+    q_end: tuple[float, ...]
+
+
+#: Every plan's Outline this process made, by _planned's key: a few kB each, never evicted, so that an assessment
+#: (dozens of searches, each resolving its runs and reading their windows) plans each set of factors once; the
+#: full samples (megabytes for a long program) stay in _planned's few-entry cache. A plan is a pure function of
+#: its key (the parsed program, the robot, home, dt, the factors), so a kept outline is the plan's exactly.
+_OUTLINES: dict[tuple, Outline] = {}
+_OUTLINES_LOCK = threading.Lock()
+
+
 @functools.lru_cache(maxsize=8)
 def _planned(program: Program, r, home: tuple[float, ...], dt: float, scales: tuple | None = None) -> Trajectory:
+    traj = _plan(program, r, home, dt, scales)
+    with _OUTLINES_LOCK:
+        _OUTLINES[(program, r, home, dt, scales)] = Outline(traj.t_final, tuple(traj.windows),
+                                                            tuple(float(v) for v in traj.q[-1]))
+    return traj
+
+
+def _plan(program: Program, r, home: tuple[float, ...], dt: float, scales: tuple | None) -> Trajectory:
     if scales is None:
         return plan(r, program.statements, np.asarray(home, float), dt=dt)
     base = _planned(program, r, home, dt)
@@ -135,19 +163,36 @@ def scaled(statements, base: Trajectory, scales) -> tuple:
 def planned(path, r, home, dt: float, scales=None) -> Trajectory:
     """The program of file `path` planned for robot `r` (a registry.Robot) from the joints `home` [rad], sampled
     every dt [s], move i's v and a times scales[i] where given (``scaled``); once per process for the same file,
-    robot, home, dt and scales."""
-    program = load(path)
-    home = tuple(float(v) for v in home)
-    if len(home) != r.n:
-        raise ConfigError(f"task.home: the {r.name} has {r.n} joints; expected {r.n} numbers, got {len(home)}")
-    check_range(r, home, "task.home")
+    robot, home, dt and scales (the last few of them: a plan of a long program holds megabytes)."""
+    key = _key(path, r, home, dt, scales)
     try:
-        traj = _planned(program, r, home, float(dt), None if scales is None else tuple(float(f) for f in scales))
+        traj = _planned(*key)
     except ConfigError as exc:
         raise type(exc)(f"task.program: {Path(path).name}: {exc}") from None
     if not traj.windows:
         raise ConfigError(f"task.program: {Path(path).name} holds no move (movej, movel, movep, movec): a task moves")
     return traj
+
+
+def outline(path, r, home, dt: float, scales=None) -> Outline:
+    """``planned``'s Outline (run time, windows, last sample): kept for every plan this process made, so asking
+    again never plans again; the first time, ``planned``."""
+    with _OUTLINES_LOCK:
+        found = _OUTLINES.get(_key(path, r, home, dt, scales))
+    if found is not None:
+        return found
+    traj = planned(path, r, home, dt, scales)
+    return Outline(traj.t_final, tuple(traj.windows), tuple(float(v) for v in traj.q[-1]))
+
+
+def _key(path, r, home, dt: float, scales) -> tuple:
+    """_planned's key of a program file's plan (the file read: robots.program.task.load), home checked."""
+    program = load(path)
+    home = tuple(float(v) for v in home)
+    if len(home) != r.n:
+        raise ConfigError(f"task.home: the {r.name} has {r.n} joints; expected {r.n} numbers, got {len(home)}")
+    check_range(r, home, "task.home")
+    return program, r, home, float(dt), None if scales is None else tuple(float(f) for f in scales)
 
 
 def segments(traj: Trajectory):

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ...core.errors import ConfigError
 from ...report.document import Table, fixed
-from ...robots.motion import program as planned
+from ...robots.motion import program_outline
 from ...robots.program.recommend import recommended_script, round_down, segment_move
 from ...scenario.resolve import resolve
 from ...scenario.toml import scenario_from_dict
@@ -43,11 +43,12 @@ def is_program(cfg) -> bool:
 
 
 def moves(cfg):
-    """The planned trajectory of a program scenario as written (its segment_speed_scales unset): the moves whose
-    windows are the segments; None for any other scenario."""
+    """The outline of the planned program of a scenario as written (its segment_speed_scales unset; run time,
+    windows, last sample: robots.program.task.Outline): the moves whose windows are the segments; None for any
+    other scenario."""
     if not is_program(cfg):
         return None
-    return planned(dataclasses.replace(cfg, task=dataclasses.replace(cfg.task, segment_speed_scales=None)))
+    return program_outline(dataclasses.replace(cfg, task=dataclasses.replace(cfg.task, segment_speed_scales=None)))
 
 
 def move_spans(cfg) -> list[tuple[str, float, float]] | None:

@@ -300,7 +300,7 @@ def windows(cfg) -> list[Window]:
     interpolation time [s]; the window holds the dwell after the motion (the last runs to infinity). A program's
     segments are its moves (program.py: a blended move's motion overlaps the next window)."""
     if program.is_program(cfg):
-        return program.windows(program.planned(cfg))
+        return program.windows(program.program_outline(cfg))
     seg = segments(cfg)
     out = []
     for i, (start, dur) in enumerate(zip(seg.starts, seg.durations, strict=True)):

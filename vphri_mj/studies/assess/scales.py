@@ -10,13 +10,14 @@ from typing import Any
 import numpy as np
 
 from ...robots.kinematics import flange_positions, kinematics
+from ...robots.motion import program as planned
 from ...robots.motion import reference
 from ...robots.registry import robot
 from ...scenario.resolve import resolve
 from ...scenario.toml import scenario_from_dict
 from ...scenario.write import flatten, unflatten
 from .parts import Part
-from .program import is_program, moves, planned
+from .program import is_program, moves
 from .program import tcp_peaks_mm_s as tcp_peaks_mm_s_of
 from .records import windows
 
