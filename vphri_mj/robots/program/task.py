@@ -112,12 +112,26 @@ def tcp(program: Program) -> Pose:
 @dataclasses.dataclass(frozen=True)
 class Outline:
     """What a planned program is besides its samples: its run time [s], each move's window (robots.moves: its
-    start, end, name, line and payload) and its last joint sample [rad]. Resolving a scenario (the run time),
-    its segments' windows and its payload in time read only these."""
+    start, end, name, line and payload), its last joint sample [rad] and each move's peak TCP speed. Resolving a
+    scenario's task (the run time, the last joints), its segments' windows, its payload in time and an
+    assessment's TCP speeds read only these."""
 
     t_final: float
     windows: tuple
     q_end: tuple[float, ...]
+    tcp_peaks_mm_s: tuple[float, ...]  # each move's peak TCP speed over its motion [mm/s] (``tcp_peaks_mm_s``)
+
+
+def tcp_peaks_mm_s(traj: Trajectory) -> tuple[float, ...]:
+    """Each move's peak TCP speed over its motion [mm/s], of the planned program (its TCP path, central
+    differences at the control step)."""
+    speed, t = traj.tool_speed() * 1e3, traj.time
+    return tuple(float(speed[(t >= w.start - 1e-9) & (t <= w.end + 1e-9)].max(initial=0.0)) for w in traj.windows)
+
+
+def outline_of(traj: Trajectory) -> Outline:
+    """A plan's Outline."""
+    return Outline(traj.t_final, tuple(traj.windows), tuple(float(v) for v in traj.q[-1]), tcp_peaks_mm_s(traj))
 
 
 #: Every plan's Outline this process made, by _planned's key: a few kB each, never evicted, so that an assessment
@@ -132,8 +146,7 @@ _OUTLINES_LOCK = threading.Lock()
 def _planned(program: Program, r, home: tuple[float, ...], dt: float, scales: tuple | None = None) -> Trajectory:
     traj = _plan(program, r, home, dt, scales)
     with _OUTLINES_LOCK:
-        _OUTLINES[(program, r, home, dt, scales)] = Outline(traj.t_final, tuple(traj.windows),
-                                                            tuple(float(v) for v in traj.q[-1]))
+        _OUTLINES[(program, r, home, dt, scales)] = outline_of(traj)
     return traj
 
 
@@ -181,8 +194,7 @@ def outline(path, r, home, dt: float, scales=None) -> Outline:
         found = _OUTLINES.get(_key(path, r, home, dt, scales))
     if found is not None:
         return found
-    traj = planned(path, r, home, dt, scales)
-    return Outline(traj.t_final, tuple(traj.windows), tuple(float(v) for v in traj.q[-1]))
+    return outline_of(planned(path, r, home, dt, scales))
 
 
 def _key(path, r, home, dt: float, scales) -> tuple:

@@ -81,7 +81,7 @@ from .records import (
 )
 from .resume import Kept, RunStore
 from .rounds import case_segment, decide
-from .scales import at_scales, base_scales, tcp_peaks_mm_s
+from .scales import AtScales, base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
 
 #: The bracket and tolerance of every segment's search [fraction of the rated joint limits] (docstring).
@@ -107,8 +107,7 @@ class Runner:
         self.items: dict[tuple, tuple] = {}
         self.counted: set[tuple] = set()
         self.lock = threading.Lock()
-        self.progress = progress
-        self.count = 0
+        self.progress, self.count, self.at_scales = progress, 0, AtScales()  # at_scales: each run's scenario once
 
     def submit(self, item):
         return self.executor.submit(evaluate, item)
@@ -119,7 +118,7 @@ class Runner:
             fut = self.futures.get(key)
             if fut is None:
                 name = f"{case}:" + ",".join(f"{s:.6g}" for s in scales) + ("" if part is None else f":{part.name}")
-                run = at_scales(cfg, case, scales, part)
+                run = self.at_scales(cfg, case, scales, part)
                 fut = self.store.get(name, run) if self.store else None
                 self.futures[key] = fut = fut or self.submit((name, run))
                 self.items[key] = (name, run)
@@ -212,7 +211,7 @@ def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float,
     if parts is None:
         subjects: list[Part | None] = [None]
     else:
-        win = windows(at_scales(cfg, case, base))
+        win = windows(runner.at_scales(cfg, case, base))
         reached, subjects = touched(records, parts, win, i)
         counts = {"reached": bool(reached), "parts_reached": len(reached), "parts_searched": len(subjects),
                   "parts_touched": touched_count(records, reached, win, i)}
@@ -228,7 +227,7 @@ def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float,
         def run(a: float):
             scales = tuple(a if j == i else s for j, s in enumerate(base))
             rec = run_record(runner, cfg, case, scales, part)
-            win = windows(at_scales(cfg, case, scales))
+            win = windows(runner.at_scales(cfg, case, scales))
             return segment_outcome(rec, win, i, {"case": case, "segment": i, "scale": a, "run": rec.key,
                                                  "valid": rec.valid, "part": None if part is None else part.name})
         return run
@@ -266,7 +265,7 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         results, runs = {}, {}
         for c in cases:
             with captured_warnings() as warned:
-                results[c] = simulate(at_scales(cfg, c, recommended))
+                results[c] = simulate(runner.at_scales(cfg, c, recommended))
             runs[c] = {c: record_of(f"{c}:final", results[c], tuple(warned))}
     else:
         runs = runs_at(runner, cfg, cases, parts, recommended)
@@ -280,12 +279,12 @@ def final_runs(runner: Runner, cfg, cases, recommended: tuple[float, ...], parts
         if w is not None:
             if parts is not None:  # the runner's run once more, for its series: its warnings counted there
                 with captured_warnings():
-                    results[c] = simulate(at_scales(cfg, c, recommended, by_name[w.body_part]))
+                    results[c] = simulate(runner.at_scales(cfg, c, recommended, by_name[w.body_part]))
                 in_process += 1
             r = results[c]
             series = Series(np.asarray(r.t), np.asarray(r[f"{w.run_part}_force_norm"]),
                             np.asarray(r[f"{w.run_part}_peak_pressure"]))
-        win = windows(at_scales(cfg, c, recommended))
+        win = windows(runner.at_scales(cfg, c, recommended))
         out[c] = FinalRun(c, recs, final_verdict(recs, win, parts is not None), worst, w, series)
     return out, in_process
 
@@ -340,7 +339,7 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
             for c, f in finals.items():
                 bad = [k for k, r in f.runs.items() if not r.safe]
                 if bad:  # the segments it made contact in, and those an invalid run broke in (records.charged; a
-                    win = windows(at_scales(cfg, c, rec))  # failed run's time is unknown: none of its own)
+                    win = windows(runner.at_scales(cfg, c, rec))  # failed run's time is unknown: none of its own)
                     failing[c] = (sorted({i for k in bad for i in f.runs[k].contact_segments(win)
                                           + (f.runs[k].broke_in(win) if f.runs[k].t_interp_end_s is not None
                                              else [])}),
@@ -370,17 +369,17 @@ def assess(cfg, *, cases=CASES, lo: float = LO, hi: float = HI, tol: float = TOL
                 return None
             key = (s.case, s.segment, safe)
             if key not in tcp_cache:
-                tcp_cache[key] = tcp_peaks_mm_s(at_scales(cfg, s.case, tuple(
+                tcp_cache[key] = tcp_peaks_mm_s(runner.at_scales(cfg, s.case, tuple(
                     safe if j == s.segment else b for j, b in enumerate(base))))[s.segment]
             return tcp_cache[key]
 
-        recommended_config = at_scales(cfg, cfg.case, rec)
-        base_tcp, rec_tcp = tcp_peaks_mm_s(at_scales(cfg, cfg.case, base)), tcp_peaks_mm_s(recommended_config)
+        recommended_config = runner.at_scales(cfg, cfg.case, rec)
+        base_tcp, rec_tcp = tcp_peaks_mm_s(runner.at_scales(cfg, cfg.case, base)), tcp_peaks_mm_s(recommended_config)
         segments = tuple(Segment(i, base[i], base_tcp[i], recommended[i],
                                  rec_tcp[i] if recommended[i] is not None else None,
                                  tuple(case_segment(s, refined, base, tcp) for s in first if s.segment == i))
                          for i in range(n))
-        scenario_ct = windows(at_scales(cfg, cfg.case, base))[-1][1]
+        scenario_ct = windows(runner.at_scales(cfg, cfg.case, base))[-1][1]
         not_safe = any(s.status == "none-safe" for s in segments)  # recommended.toml NOT SAFE: no cycle time to give
         a = Assessment(
             config=cfg, cases=tuple(cases), lo=lo, hi=hi, tol=tol, base=base, parts=generated,

@@ -68,11 +68,10 @@ def windows(traj) -> list[tuple[float, float, float]]:
             for i, w in enumerate(ws)]
 
 
-def tcp_peaks_mm_s(traj) -> list[float]:
-    """Each move's peak TCP speed over its motion [mm/s], of the planned program (its TCP path, central
-    differences at the control step)."""
-    speed, t = traj.tool_speed() * 1e3, traj.time
-    return [float(speed[(t >= w.start - 1e-9) & (t <= w.end + 1e-9)].max(initial=0.0)) for w in traj.windows]
+def tcp_peaks_mm_s(cfg) -> list[float]:
+    """Each move's peak TCP speed over its motion [mm/s] of a program scenario as resolved, as planned
+    (robots.program.task.tcp_peaks_mm_s: its TCP path, central differences at the control step)."""
+    return list(program_outline(cfg).tcp_peaks_mm_s)
 
 
 def check_moves(cfg) -> None:
