@@ -16,6 +16,7 @@ from vphri_mj import resolve
 from vphri_mj.core.errors import ConfigError
 from vphri_mj.studies.assess import assess as A
 from vphri_mj.studies.assess.records import EpisodeRecord, PartRecord, RunRecord, segment_outcome, windows
+from vphri_mj.studies.assess.scales import at_scales, tcp_peaks_mm_s
 from vphri_mj.studies.assess.search import Verdict, evaluations_needed
 from vphri_mj.studies.assess.write import write_assessment
 
@@ -151,7 +152,7 @@ def test_a_faster_segment_has_a_proportionally_faster_tcp(assessed):
     cfg, (_, doc, _) = assessed
     seg = doc["segments"][0]  # not exercised (no recommendation): segment 0 at the full rated speed instead
     k = 1.0 / seg["scenario_scale"]
-    faster = A.tcp_peaks_mm_s(A.at_scales(cfg, "B", (1.0, doc["segments"][1]["scenario_scale"])))[0]
+    faster = tcp_peaks_mm_s(at_scales(cfg, "B", (1.0, doc["segments"][1]["scenario_scale"])))[0]
     ratio = faster / seg["scenario_tcp_speed_mm_s"]
     # 4000 samples resolve the peak to 0.1 % (assess.tcp_peaks_mm_s).
     assert math.sqrt(k) * (1 - 2e-3) <= ratio <= k * (1 + 2e-3)

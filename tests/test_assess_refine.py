@@ -22,9 +22,9 @@ from synthetic_runs import synthetic
 import vphri_mj
 from vphri_mj import resolve
 from vphri_mj.studies.assess import assess as A
-from vphri_mj.studies.assess.assess import tcp_peaks_mm_s
 from vphri_mj.studies.assess.records import NOT_REACHED
 from vphri_mj.studies.assess.rounds import decide
+from vphri_mj.studies.assess.scales import at_scales, tcp_peaks_mm_s
 from vphri_mj.studies.assess.search import Outcome, Verdict, highest_safe
 from vphri_mj.studies.assess.write import write_assessment
 
@@ -164,7 +164,7 @@ def test_a_refined_scale_is_what_every_output_gives(synthetic_refined):
     assert row["decided_by"] == "refinement 1" and float(row["first_round_highest_safe_scale"]) == r["was"]
     # The TCP speed is that of the refined scale (the desired motion's peak in segment 2).
     seg = doc["segments"][2]
-    tcp = tcp_peaks_mm_s(A.at_scales(cfg, "B", (0.5, 0.5, r["now"], 0.5, 0.5)))[2]
+    tcp = tcp_peaks_mm_s(at_scales(cfg, "B", (0.5, 0.5, r["now"], 0.5, 0.5)))[2]
     assert float(row["tcp_speed_mm_s"]) == pytest.approx(tcp, rel=1e-12)
     # The recommendation's is sampled over the recommended task (the others at theirs, another time grid): to the
     # 0.1 % assess.tcp_peaks_mm_s resolves a peak to.

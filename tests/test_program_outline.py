@@ -52,7 +52,7 @@ def test_each_set_of_factors_is_planned_once_whatever_asks(plans):
     assert plans.count((0.25, 0.25)) <= 2, plans
     # a slower first move ends later: the windows are each set's own, not one kept for all
     ends = [first[fs][0][1] for fs in factor_sets]
-    assert all(a > b for a, b in zip(ends, ends[1:]))
+    assert all(a > b for a, b in zip(ends, ends[1:], strict=False))
     # and the first move's peak TCP speed is its v (0.25 m/s) times the factor: a movel's plateau (to 1e-6)
     for fs in factor_sets:
         assert abs(peaks[fs][0] - 250.0 * fs[0]) < 250.0 * fs[0] * 1e-6, (fs, peaks[fs])
