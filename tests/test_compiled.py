@@ -119,7 +119,8 @@ def test_bench_runs_and_reports_the_ratio():
     proc = subprocess.run([sys.executable, "-m", "vphri_mj", "bench", "--json", "--rounds", "1",
                            "--parallel-runs", "2"], capture_output=True, text=True, check=True, timeout=600)
     out = json.loads(proc.stdout)
-    assert {"raw_us_per_step", "full_us_per_step", "ratio", "first_call_s", "parallel_speedup"} <= set(out)
+    assert {"raw_us_per_step", "full_us_per_step", "ratio", "first_call_s", "parallel_speedup", "ratio_cpu",
+            "raw_us_per_step_cpu"} <= set(out)
     # One round: the paired ratio is the ratio of that round's two figures.
     assert out["ratio"] == pytest.approx(out["full_us_per_step"] / out["raw_us_per_step"])
     assert out["ratio_of_medians"] == pytest.approx(out["ratio"])

@@ -377,3 +377,37 @@ def test_bench_calls_a_ratio_below_one_noise_and_a_wide_spread_busy():
     busy = bench.verdicts(_bench_out(raw_spread=2.3))
     assert "busy" in busy["spread"] and "unreliable" in busy["spread"]
     assert "agree" in bench.verdicts(_bench_out())["spread"]
+
+
+def test_bench_times_each_round_by_both_clocks_from_the_clock_it_is_given():
+    ticks = iter([(10.0, 5.0), (10.5, 5.2)])  # (wall, CPU) before and after: 0.5 s wall, 0.2 s CPU
+    done = []
+    assert bench._timed(lambda: done.append(1), 100, clock=lambda: next(ticks)) == pytest.approx((0.005, 0.002))
+    assert done == [1]
+
+
+def test_bench_ratios_are_the_medians_of_paired_alternating_rounds():
+    """A fake clock: raw's CPU time drifts from round to round (a busy machine) and B takes 1.3x the raw time of
+    its own round in three rounds of five, so the paired ratio is 1.3 where the ratio of the medians is 1.2; each
+    timer's wall and CPU figures are kept apart, and the order reverses every other round."""
+    calls = []
+    raw_cpu = [1.0, 3.0, 1.1, 2.9, 1.2]
+    b_over_raw = [1.3, 1.3, 1.3, 1.4, 1.2]
+
+    def timer(name, cpu, wall):
+        def t():
+            k = len(calls) // 3  # the round: three timers a round
+            calls.append(name)
+            return wall, cpu(k)
+        return t
+
+    times = bench.paired_rounds({"raw": timer("raw", lambda k: raw_cpu[k], 2.0),
+                                 "B": timer("B", lambda k: b_over_raw[k] * raw_cpu[k], 2.6),
+                                 "A": timer("A", lambda k: 1.25 * raw_cpu[k], 2.5)}, rounds=5)
+    assert calls[:6] == ["raw", "B", "A", "A", "B", "raw"] and len(calls) == 15
+    cpu, wall = bench.figures(times, 1, "_cpu"), bench.figures(times, 0)
+    assert cpu["ratio_cpu"] == pytest.approx(1.3) and cpu["ratio_case_a_cpu"] == pytest.approx(1.25)
+    assert cpu["ratio_of_medians_cpu"] == pytest.approx(1.2)
+    assert cpu["raw_us_per_step_cpu"] == pytest.approx(1.2e6) and cpu["raw_spread_cpu"] == pytest.approx(3.0)
+    assert wall["ratio"] == pytest.approx(1.3) and wall["raw_spread"] == 1.0  # the wall clock's own figures
+    assert set(wall) == {k.removesuffix("_cpu") for k in cpu}

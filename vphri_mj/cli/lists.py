@@ -172,6 +172,9 @@ def cmd_bench(args) -> int:
     print(f"full loop, case B               {out['full_us_per_step']:7.2f} us/step   {v['ratio']}")
     print(f"full loop, case A               {out['full_case_a_us_per_step']:7.2f} us/step   {v['ratio_case_a']}")
     print(f"fastest rounds (least disturbed): B {v['ratio_of_minima']}; A {v['ratio_case_a_of_minima']}")
+    print(f"in CPU time (this process's: not the time it waited for a core): raw {out['raw_us_per_step_cpu']:.2f}, "
+          f"B {out['full_us_per_step_cpu']:.2f}, A {out['full_case_a_us_per_step_cpu']:.2f} us/step; "
+          f"B {v['ratio_cpu']}; A {v['ratio_case_a_cpu']}")
     print(f"first call (compile or cache)   {out['first_call_s']:7.2f} s (not in the figures above)")
     if "parallel_speedup" in out:
         print(v["parallel"])

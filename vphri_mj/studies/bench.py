@@ -8,7 +8,10 @@ Measured in one process, as medians over rounds whose order alternates:
       selector, wall, recording);
   (c) the full case-A loop.
 The ratio (b)/(a), the median over rounds of each round's own ratio, is the cost of everything
-vphri_mj adds. The first call's cost (compiling, or
+vphri_mj adds. Every round is timed twice, by the wall clock and by this process's CPU time
+(``time.process_time``); the CPU-time figures leave out the time the process waited for a core, which
+on a machine shared with other work stretches some rounds and not others (raw rounds 1.5-1.9x apart by
+the wall clock), so they are the ones to compare there. The first call's cost (compiling, or
 loading numba's cache) is reported apart. These machines are shared: compare ratios from one run,
 not times across runs. ``verdicts`` turns the figures into sentences that say what they mean: a
 loop/raw ratio below 1 is noise (the loop does all of raw MuJoCo's work and more), a parallel
@@ -41,11 +44,22 @@ from ..sim.mjc import address
 BUSY_SPREAD = 1.5
 
 
-def _time_loop(name: str) -> float:
+def _clocks() -> tuple[float, float]:
+    """(wall time, this process's CPU time) [s]."""
+    return time.perf_counter(), time.process_time()
+
+
+def _timed(work, steps: int, clock=_clocks) -> tuple[float, float]:
+    """Run ``work()`` and return its (wall, CPU) time per step [s] read from ``clock``."""
+    w0, c0 = clock()
+    work()
+    w1, c1 = clock()
+    return (w1 - w0) / steps, (c1 - c0) / steps
+
+
+def _time_loop(name: str) -> tuple[float, float]:
     sc = Scenario(preset(name))  # setup (model, tables, preallocated recording) is not timed
-    t0 = time.perf_counter()
-    sc.execute()
-    return (time.perf_counter() - t0) / sc.cfg.n_steps
+    return _timed(sc.execute, sc.cfg.n_steps)
 
 
 def presets_for(robot: str) -> dict[str, str]:
@@ -59,13 +73,50 @@ def presets_for(robot: str) -> dict[str, str]:
     return names
 
 
-def _time_raw(joint_torque: np.ndarray, jtf: np.ndarray, base: str = "paper-B") -> float:
+def _time_raw(joint_torque: np.ndarray, jtf: np.ndarray, base: str = "paper-B") -> tuple[float, float]:
     sc = Scenario(preset(base))
     p, d = sc.plant, sc.plant.data
-    t0 = time.perf_counter()
-    replay(address(p.model), address(d), p.act_idx.astype(np.int64), p.dof_idx.astype(np.int64), d.ctrl,
-           d.qfrc_applied, joint_torque, jtf)
-    return (time.perf_counter() - t0) / joint_torque.shape[0]
+    act, dof = p.act_idx.astype(np.int64), p.dof_idx.astype(np.int64)
+    return _timed(lambda: replay(address(p.model), address(d), act, dof, d.ctrl, d.qfrc_applied, joint_torque, jtf),
+                  joint_torque.shape[0])
+
+
+def paired_rounds(timers: dict, rounds: int, log=None) -> dict[str, list[tuple[float, float]]]:
+    """Each timer (a callable returning (wall, CPU) per step [s]) once per round, the order reversed every
+    other round (so that a drift of the machine's load weighs on each alike); every timer's rounds in order."""
+    order = list(timers)
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in order}
+    for r in range(rounds):
+        for name in order if r % 2 == 0 else order[::-1]:
+            times[name].append(timers[name]())
+        if log:
+            log(f"round {r + 1}/{rounds}: " + ", ".join(
+                f"{k} {1e6 * v[-1][0]:.2f} us ({1e6 * v[-1][1]:.2f} CPU)" for k, v in times.items()))
+    return times
+
+
+def figures(times: dict[str, list[tuple[float, float]]], clock: int, suffix: str = "") -> dict:
+    """The figures of `paired_rounds`' times by one clock (0: wall, 1: CPU; ``suffix`` on their keys): the
+    medians [us/step], each loop's ratio to raw as the median of the rounds' own ratios (paired: a slow spell
+    affects both sides of a round's ratio), the ratio of the medians and of the fastest rounds, the spreads."""
+    t = {k: [r[clock] for r in v] for k, v in times.items()}
+    med = {k: statistics.median(v) * 1e6 for k, v in t.items()}
+    out = {
+        "raw_us_per_step": med["raw"],
+        "full_us_per_step": med["B"],
+        "full_case_a_us_per_step": med["A"],
+        "ratio": statistics.median(b / r for b, r in zip(t["B"], t["raw"], strict=True)),
+        "ratio_case_a": statistics.median(a / r for a, r in zip(t["A"], t["raw"], strict=True)),
+        "ratio_of_medians": med["B"] / med["raw"],
+        # The fastest round of each: the least disturbed by the machine's other load.
+        "ratio_of_minima": min(t["B"]) / min(t["raw"]),
+        "ratio_case_a_of_minima": min(t["A"]) / min(t["raw"]),
+        # max / min of the rounds' times: how much the rounds disagree (1 = not at all).
+        "raw_spread": max(t["raw"]) / min(t["raw"]),
+        "full_spread": max(t["B"]) / min(t["B"]),
+        "full_case_a_spread": max(t["A"]) / min(t["A"]),
+    }
+    return {k + suffix: v for k, v in out.items()}
 
 
 def _parallel(n_runs: int, workers: int, base: str = "paper-B") -> dict:
@@ -100,28 +151,11 @@ def bench(rounds: int = 7, parallel_runs: int = 8, workers: int | None = None, l
     t0 = time.perf_counter()
     _time_raw(joint_torque[:10], jtf[:10], names["B"])
     first_call += time.perf_counter() - t0
-    times: dict[str, list[float]] = {"raw": [], "B": [], "A": []}
-    order = ["raw", "B", "A"]
-    for r in range(rounds):
-        for name in order if r % 2 == 0 else order[::-1]:
-            times[name].append(_time_raw(joint_torque, jtf, names["B"]) if name == "raw" else _time_loop(names[name]))
-        if log:
-            log(f"round {r + 1}/{rounds}: " + ", ".join(f"{k} {1e6 * v[-1]:.2f} us" for k, v in times.items()))
-    med = {k: statistics.median(v) * 1e6 for k, v in times.items()}
-    # Each round's loop against the same round's raw figure, then the median: paired, so a slow
-    # spell of the shared machine affects both sides of a ratio.
-    paired_b = statistics.median(b / r for b, r in zip(times["B"], times["raw"], strict=True))
-    paired_a = statistics.median(a / r for a, r in zip(times["A"], times["raw"], strict=True))
+    times = paired_rounds({"raw": lambda: _time_raw(joint_torque, jtf, names["B"]),
+                           "B": lambda: _time_loop(names["B"]), "A": lambda: _time_loop(names["A"])}, rounds, log)
     out = {
-        "raw_us_per_step": med["raw"],
-        "full_us_per_step": med["B"],
-        "full_case_a_us_per_step": med["A"],
-        "ratio": paired_b,
-        "ratio_case_a": paired_a,
-        "ratio_of_medians": med["B"] / med["raw"],
-        # The fastest round of each: the least disturbed by the machine's other load.
-        "ratio_of_minima": min(times["B"]) / min(times["raw"]),
-        "ratio_case_a_of_minima": min(times["A"]) / min(times["raw"]),
+        **figures(times, 0),
+        **figures(times, 1, "_cpu"),  # the same in this process's CPU time
         "rounds": rounds,
         "steps_per_round": int(joint_torque.shape[0]),
         "first_call_s": first_call,
@@ -129,10 +163,6 @@ def bench(rounds: int = 7, parallel_runs: int = 8, workers: int | None = None, l
         "mujoco": mujoco.__version__,
         "robot": robot,
         "presets": names,
-        # max / min of the rounds' times: how much the rounds disagree (1 = not at all).
-        "raw_spread": max(times["raw"]) / min(times["raw"]),
-        "full_spread": max(times["B"]) / min(times["B"]),
-        "full_case_a_spread": max(times["A"]) / min(times["A"]),
     }
     out["busy"] = out["raw_spread"] > BUSY_SPREAD
     if parallel_runs > 1:
@@ -149,7 +179,8 @@ def _ratio_text(r: float) -> str:
 
 def verdicts(out: dict) -> dict[str, str]:
     """The figures of ``bench`` as sentences that say what they mean (for the command line)."""
-    v = {key: _ratio_text(out[key]) for key in ("ratio", "ratio_case_a", "ratio_of_minima", "ratio_case_a_of_minima")}
+    v = {key: _ratio_text(out[key]) for key in ("ratio", "ratio_case_a", "ratio_of_minima", "ratio_case_a_of_minima",
+                                                "ratio_cpu", "ratio_case_a_cpu") if key in out}
     if "parallel_speedup" in out:
         n, w, sp = out["parallel_runs"], out["parallel_workers"], out["parallel_speedup"]
         head = f"{n} runs on {w} process{'es' if w != 1 else ''}: "
@@ -164,8 +195,10 @@ def verdicts(out: dict) -> dict[str, str]:
                                     "the processes")
     spreads = f"raw {out['raw_spread']:.2f}x, B {out['full_spread']:.2f}x, A {out['full_case_a_spread']:.2f}x"
     if out["busy"]:
+        cpu = (f"; the CPU-time figures leave the waiting for a core out (raw's CPU-time rounds "
+               f"{out['raw_spread_cpu']:.2f}x apart): compare those" if "raw_spread_cpu" in out else "")
         v["spread"] = (f"the rounds disagree (slowest / fastest: {spreads}; over {BUSY_SPREAD}x for raw): the machine "
-                       "was busy, so these figures are unreliable; run again on a quiet machine")
+                       f"was busy, so the wall-time figures are unreliable{cpu}")
     else:
         v["spread"] = f"the rounds agree (slowest / fastest: {spreads}; at most {BUSY_SPREAD}x for raw)"
     return v
