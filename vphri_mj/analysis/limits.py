@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .columns import column_max
+
 
 def joint_speed_check(qd: np.ndarray, joint_names, rated) -> dict:
     """Peak |qd| per joint [rad/s] against the robot's rated speeds (vphri_mj.robots: Robot.speed_limit);
@@ -16,10 +18,10 @@ def joint_speed_check(qd: np.ndarray, joint_names, rated) -> dict:
     (a user's MJCF without a max_joint_speed table): the peaks only."""
     qd = np.asarray(qd, float)
     if rated is None:
-        peak = np.abs(qd).max(axis=0) if qd.size else np.zeros(qd.shape[-1] if qd.ndim == 2 else 0)
+        peak = column_max(qd, absolute=True) if qd.size else np.zeros(qd.shape[-1] if qd.ndim == 2 else 0)
         return {"peak_joint_speed_rad_s": peak.tolist(), "rated_joint_speed_rad_s": None,
                 "joint_speed_exceeded": [], "peak_speed_over_rated": None}
-    peak = np.abs(qd).max(axis=0) if qd.size else np.zeros(len(rated))
+    peak = column_max(qd, absolute=True) if qd.size else np.zeros(len(rated))
     rated = np.asarray(rated, float)
     over = [str(joint_names[j]) for j in range(rated.size) if peak[j] > rated[j]]
     return {"peak_joint_speed_rad_s": peak.tolist(), "rated_joint_speed_rad_s": rated.tolist(),

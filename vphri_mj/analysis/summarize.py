@@ -13,6 +13,7 @@ from ..human import episodes, iso
 from ..human.covers import cover_of, transient_peak_force
 from ..robots.registry import robot
 from . import limits, pfl, safety, settling, validity
+from .columns import any_positive, column_max, column_min
 from .impact import worst
 from .record import ABSENT, clean
 from .summary import Summary
@@ -87,7 +88,6 @@ def metrics(result) -> dict:
     detected = np.flatnonzero(rec["detected"] > 0)
     t_det = float(t[detected[0]]) if detected.size else None
     n_final = max(1, int(round(FINAL_WINDOW / dt)))
-    tau_ext = np.abs(rec["tau_ext_est"])
     g = rec["g"]
     out: dict = {
         "name": cfg.name,
@@ -100,14 +100,13 @@ def metrics(result) -> dict:
         "detection_time_s": t_det,
         "detection_delay_s": (t_det - first) if (t_det is not None and first is not None) else None,
         "max_penetration_m": float(rec["penetration"].max()) if force.size else 0.0,
-        "peak_abs_tau_ext_est_Nm": tau_ext.max(axis=0).tolist(),
-        "peak_g": g.max(axis=0).tolist(),
+        "peak_abs_tau_ext_est_Nm": column_max(rec["tau_ext_est"], absolute=True).tolist(),
+        "peak_g": column_max(g).tolist(),
         "spring_torque_capacity_Nm": result.spring_capacity.tolist(),
-        "peak_abs_joint_torque_Nm": np.abs(rec["joint_torque"]).max(axis=0).tolist(),
-        "saturated_fraction": float(np.mean(np.any(rec["saturated"] > 0, axis=1) |
-                                            np.any(rec["command_saturated"] > 0, axis=1))),
+        "peak_abs_joint_torque_Nm": column_max(rec["joint_torque"], absolute=True).tolist(),
+        "saturated_fraction": float(np.mean(any_positive(rec["saturated"]) | any_positive(rec["command_saturated"]))),
         "final_K_Nm_per_rad": rec["K"][-1].tolist(),
-        "min_K_Nm_per_rad": rec["K"].min(axis=0).tolist(),
+        "min_K_Nm_per_rad": column_min(rec["K"]).tolist(),
         "frozen_at_s": float(rec["t_interp"][-1]) if t_det is not None else None,
     }
     if first is not None:
@@ -116,12 +115,12 @@ def metrics(result) -> dict:
         out["impact_peak_force_N"] = float(force[k0:k1].max())
         out["impact_peak_time_after_contact_s"] = int(np.argmax(force[k0:k1])) * dt  # whole steps
         out["post_impact_peak_force_N"] = float(force[k1:].max()) if k1 < force.size else 0.0
-        out["max_g_before_contact"] = g[:k0].max(axis=0).tolist() if k0 > 0 else [0.0] * g.shape[1]
+        out["max_g_before_contact"] = column_max(g[:k0]).tolist() if k0 > 0 else [0.0] * g.shape[1]
     else:
         out["impact_peak_force_N"] = None
         out["impact_peak_time_after_contact_s"] = None
         out["post_impact_peak_force_N"] = None
-        out["max_g_before_contact"] = g.max(axis=0).tolist()
+        out["max_g_before_contact"] = column_max(g).tolist()
     out.update(result.impact)
     out["wall_stiffness_N_per_m"] = cfg.wall.ks
     if cfg.covers:  # soft covers on the links (human.covers): each one's spring in series with the parts'

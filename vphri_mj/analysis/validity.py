@@ -55,6 +55,7 @@ import numpy as np
 
 from ..human import iso
 from . import safety
+from .columns import any_positive, column_max
 
 
 def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) -> dict:
@@ -86,7 +87,7 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
         peak = np.asarray(speed["peak_joint_speed_rad_s"], float)
         judged = safety.joint_speed_samples(cfg, rec)
         if not judged.all():  # the safety system's detection window left out (the docstring)
-            peak = np.abs(np.asarray(rec["qd"])[judged]).max(axis=0) if judged.any() else np.zeros_like(peak)
+            peak = column_max(np.asarray(rec["qd"])[judged], absolute=True) if judged.any() else np.zeros_like(peak)
         ratio = peak / np.asarray(rated, float)
         bound = v.speed_over_rated * np.asarray(rated, float) + safety.speed_margin(cfg)
         over = [j for j in range(ratio.size) if peak[j] > bound[j]]
@@ -100,7 +101,7 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
                                                        else ""), when))
     touching = rec["n_contacts"] > 0
     if touching.any():
-        sat = np.any(rec["saturated"] > 0, axis=1)
+        sat = any_positive(rec["saturated"])
         share = float(sat[touching].mean())
         if share > v.saturated_share:
             held = np.flatnonzero(np.any(rec["saturated"][touching] > 0, axis=0))
