@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from vphri_mj.analysis.columns import any_positive, column_max, column_min
+from vphri_mj.analysis.columns import column_max, column_min
 
 
 def _views(rng):
@@ -38,10 +38,3 @@ def test_a_zero_maximum_keeps_the_sign_the_whole_reduction_gives():
     assert np.signbit(column_max(a)) .tolist() == np.signbit(a.max(axis=0)).tolist()
     assert np.signbit(column_min(a)).tolist() == np.signbit(a.min(axis=0)).tolist()
 
-
-def test_any_positive_is_any_along_the_rows():
-    rng = np.random.default_rng(4)
-    a = np.where(rng.random((500, 6)) < 0.05, 1.0, 0.0)[:, :]
-    a[3, 2] = np.nan  # NaN > 0 is False both ways
-    assert np.array_equal(any_positive(a), np.any(a > 0, axis=1))
-    assert any_positive(a).sum() > 0

@@ -2,8 +2,9 @@
 
 A recorded signal of several columns (the joints') is a strided (rows, width) view into the recording's one
 (steps, columns) array (sim.recording). numpy reduces such an array along its rows with an inner loop over the
-width, one row at a time: about 40 ns a row for six joints (1.2-1.3 ms for a 32 548-row risk-map run, measured),
-where the reduction of one column (a 1-D strided array) takes about 1.3 ns an element. So each column is reduced
+width, one row at a time; one column alone (a 1-D strided array) it reduces in one loop. Measured on a 32 548-row
+risk-map run, the recording out of the caches as after the run: the peak |qd| per joint 1.76 ms by the axis-0
+reduction, 0.54 ms column by column; the peak g 1.14 against 0.80 ms. So each column is reduced
 alone. The result is axis 0's to the bit: a maximum (minimum) that is neither zero nor NaN is the value of every
 element equal to it, whatever order the elements are compared in; a zero (+0 and -0 compare equal, and which one
 a reduction keeps depends on its order) or a NaN falls back to the whole array's ``max(axis=0)`` (``min``).
@@ -34,13 +35,3 @@ def column_min(a: np.ndarray) -> np.ndarray:
     """``a.min(axis=0)`` of a 2-D float array, the same bits."""
     return _by_column(a, np.min, False)
 
-
-def any_positive(a: np.ndarray) -> np.ndarray:
-    """``np.any(a > 0, axis=1)`` of a 2-D array (rows, width), one column at a time: a row's truth value."""
-    a = np.asarray(a)
-    if a.ndim != 2 or a.shape[1] == 0:
-        return np.any(a > 0, axis=1)
-    out = a[:, 0] > 0
-    for j in range(1, a.shape[1]):
-        out |= a[:, j] > 0
-    return out

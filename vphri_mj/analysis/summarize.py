@@ -13,7 +13,7 @@ from ..human import episodes, iso
 from ..human.covers import cover_of, transient_peak_force
 from ..robots.registry import robot
 from . import limits, pfl, safety, settling, validity
-from .columns import any_positive, column_max, column_min
+from .columns import column_max, column_min
 from .impact import worst
 from .record import ABSENT, clean
 from .summary import Summary
@@ -104,7 +104,8 @@ def metrics(result) -> dict:
         "peak_g": column_max(g).tolist(),
         "spring_torque_capacity_Nm": result.spring_capacity.tolist(),
         "peak_abs_joint_torque_Nm": column_max(rec["joint_torque"], absolute=True).tolist(),
-        "saturated_fraction": float(np.mean(any_positive(rec["saturated"]) | any_positive(rec["command_saturated"]))),
+        "saturated_fraction": float(np.mean(np.any(rec["saturated"] > 0, axis=1) |
+                                            np.any(rec["command_saturated"] > 0, axis=1))),
         "final_K_Nm_per_rad": rec["K"][-1].tolist(),
         "min_K_Nm_per_rad": column_min(rec["K"]).tolist(),
         "frozen_at_s": float(rec["t_interp"][-1]) if t_det is not None else None,

@@ -55,7 +55,7 @@ import numpy as np
 
 from ..human import iso
 from . import safety
-from .columns import any_positive, column_max
+from .columns import column_max
 
 
 def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) -> dict:
@@ -101,7 +101,7 @@ def check(cfg, rec, parts: list[dict], speed: dict, failure: str | None = None) 
                                                        else ""), when))
     touching = rec["n_contacts"] > 0
     if touching.any():
-        sat = any_positive(rec["saturated"])
+        sat = np.any(rec["saturated"] > 0, axis=1)
         share = float(sat[touching].mean())
         if share > v.saturated_share:
             held = np.flatnonzero(np.any(rec["saturated"][touching] > 0, axis=0))
