@@ -2,6 +2,8 @@
 model for tau_hat, and tau_hat is the whole scene's, bit for bit."""
 
 import copy
+import dataclasses
+import functools
 
 import mujoco
 import numpy as np
@@ -9,12 +11,19 @@ import numpy as np
 from vphri_mj.run.inverse import same_robot_tree
 
 
+@functools.cache
 def _risk_map_run():
+    """The risk map's first run: its first grid position with a hand on its own slide joints (transient), case A,
+    the slowest speed scale. Only the position grid is expanded (36 runs; the other axes keep their first value):
+    validating all 1728 runs of the map took about 4 s of CPU per call, and its first run is this same scenario
+    (equal field by field and with the same params, checked when this was written); once per process."""
     from vphri_mj.studies.sweep import shared
     from vphri_mj.studies.sweep.expand import validate
     from vphri_mj.studies.sweep.spec import load_sweep
 
-    return shared.groups(validate(load_sweep("risk-map")))[0][0][2]
+    sweep = load_sweep("risk-map")
+    first = tuple(ax if ax.grid else dataclasses.replace(ax, values=ax.values[:1]) for ax in sweep.axes)
+    return shared.groups(validate(dataclasses.replace(sweep, axes=first)))[0][0][2]
 
 
 def test_a_transient_part_scene_gets_the_lean_copy_with_the_same_tau_hat_to_the_bit():
