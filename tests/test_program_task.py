@@ -217,7 +217,8 @@ def test_set_tcp_speeds_are_the_tcps(tooled):
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize("name", ["pick-place", "palletise"])
+# palletise's program is planned in Python at 1 ms (about 12 s of CPU, the fast tier's costliest test): slow tier
+@pytest.mark.parametrize("name", ["pick-place", pytest.param("palletise", marks=pytest.mark.slow)])
 def test_example_scenarios_resolve_and_pass_their_checks(name):
     """examples/NAME.toml: the program read beside it, the body parts outside the arm at the start (the pre-run
     checks pass), the program's payload on the flange."""
