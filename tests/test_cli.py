@@ -153,6 +153,8 @@ def test_view_without_display_is_a_clear_error(monkeypatch, capsys):
     assert "needs a display" in capsys.readouterr().err
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 def test_module_entry_point():
     proc = subprocess.run([sys.executable, "-m", "vphri_mj", "presets"], capture_output=True, text=True, check=False)
     assert proc.returncode == 0 and "paper-A" in proc.stdout
@@ -202,6 +204,8 @@ def test_a_warning_of_every_run_is_printed_once_with_its_count(tmp_path, capsys)
     assert lines and all(line.startswith("vphri: warning (3 runs): ") for line in lines), lines
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 def test_a_closed_pipe_is_not_an_error():
     """`vphri robots | head -0`: the reader is gone before anything is written (its end of the pipe
     closed at once): no BrokenPipeError traceback, exit 0."""

@@ -49,6 +49,8 @@ WRAPPER = textwrap.dedent("""\
     """)
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform == "win32", reason="exit by signal (POSIX)")
 def test_a_ctrl_c_caught_after_it_left_an_exec_still_ends_with_130(tmp_path):
     (tmp_path / "ctrl_c_in_exec.py").write_text(WRAPPER)

@@ -184,6 +184,8 @@ def _group_members(pgid: int) -> list[str]:
     return out
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform != "linux" or not Path("/proc/self/stat").exists(), reason="process groups, /proc")
 def test_ctrl_c_ends_at_once_with_130_no_process_left_and_only_whole_lines(tmp_path):
     program, out = tmp_path / "program.py", tmp_path / "results.txt"

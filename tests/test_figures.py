@@ -193,6 +193,8 @@ def test_extensions_figure_gives_every_variant_its_colour(results, captured, tmp
     assert colours == {name: palette.colour(name) for name in {**runs, **short}}
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 def test_importing_the_plotting_modules_changes_no_global_state():
     # A notebook's backend survives importing vphri_mj's figure, report and video modules and
     # drawing a report: no matplotlib.use, and the figures do not go through pyplot (mediapy, which

@@ -117,6 +117,9 @@ enabled = false
 """
 
 
+# a whole run through `python -m vphri_mj run` in a fresh process (about 3 s of CPU): the slow tier, like other
+# subprocess runs
+@pytest.mark.slow
 def test_a_copy_of_the_ur5e_with_a_payload_runs_end_to_end_through_the_cli(tmp_path):
     _ur5e_copy(tmp_path / "arm")
     scenario = tmp_path / "own.toml"

@@ -20,6 +20,8 @@ def _params(names):
     return [pytest.param(n, marks=() if n in FAST else pytest.mark.slow) for n in names]
 
 
+# a fresh Python process (the package imported anew, about 1-3 s of CPU): the slow tier, like other subprocess runs
+@pytest.mark.slow
 def test_loading_a_task_scenario_loads_no_robot_and_no_ik():
     code = ("import sys, vphri_mj; c = vphri_mj.load_scenario('ur5e-pick-place-B'); "
             "assert c.task.joints is None and c.task.durations is None and c.duration is None, c.task; "
