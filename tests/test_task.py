@@ -5,6 +5,7 @@ the TOML round trip, and every pick-and-place preset."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import tomllib
@@ -33,10 +34,16 @@ def ur3():
     return vphri_mj.preset("ur3-pick-place-A")
 
 
+@functools.cache
+def _model(name: str) -> mujoco.MjModel:
+    """The scenario's own model, compiled once per process (read only here: each call gets its own MjData)."""
+    return vphri_mj.load_model(name)
+
+
 def _flange_fk(cfg, q):
     """The flange site's position and rotation at joint angles q: mj_kinematics on the scenario's own
     model, written here without vphri_mj.robots.task (an independent check of the IK)."""
-    model = vphri_mj.load_model(cfg.model)
+    model = _model(cfg.model)
     data = mujoco.MjData(model)
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, cfg.robot.flange_site)
     for name, v in zip(cfg.robot.joints, q, strict=True):
