@@ -39,14 +39,15 @@ def _kmax(line: str) -> list[float]:
 def test_the_script_writes_the_shipped_presets(name):
     d = _design()
     k = d.kmax(d.scenario(name, "B"))
+    # the script's waypoints and segments do not depend on the case: computed once (the segments resolve the task)
+    waypoints, seg = d.waypoints(name), d.segments(d.scenario(name))
     for case in ("A", "B"):
         cfg = vphri_mj.preset(f"{name}-pick-place-{case}")
-        assert cfg.task.waypoints == d.waypoints(name) and cfg.task.home == d.home(name)
+        assert cfg.task.waypoints == waypoints and cfg.task.home == d.home(name)
         touch = d.first_touch(d.scenario(name, wall=cfg.wall))
         # the first touch is during the descent onto the place spot (segment PLACE), as the design rule asks
-        seg = d.segments(d.scenario(name))
         assert seg.starts[d.PLACE] <= touch[0] <= seg.starts[d.PLACE] + seg.durations[d.PLACE]
-        top = round(cfg.wall.pos[2] + d.HAND[1] - d.waypoints(name)[d.PLACE][2], 4)
+        top = round(cfg.wall.pos[2] + d.HAND[1] - waypoints[d.PLACE][2], 4)
         assert top in d.HAND_TOPS
         written = d.preset_toml(name, case, cfg.wall, (*touch, top), k).splitlines()
         shipped = (d.PRESETS / f"{name}-pick-place-{case}.toml").read_text().splitlines()
