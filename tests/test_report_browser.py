@@ -75,6 +75,11 @@ def open_page(sync_api, html: Path):
             browser.close()
 
 
+#: The tests that open the report in Chromium: the slow tier (a browser's process tree, about 4-5 s of CPU with
+#: Chromium's own; the assessment report's browser test, test_assess_browser.py, is slow too). CI runs them.
+BROWSER = pytest.mark.slow
+
+
 @pytest.fixture(scope="module")
 def opened(tmp_path_factory):
     """The sample report open in Chromium: (page, report, html path, console messages, page errors, requests)."""
@@ -85,6 +90,7 @@ def opened(tmp_path_factory):
         yield page, report, html, messages, errors, requests
 
 
+@BROWSER
 def test_loads_cleanly_and_offline(opened):
     page, _, html, messages, errors, requests = opened
     assert [m for m in messages if m[0] in ("error", "warning")] == []
@@ -93,6 +99,7 @@ def test_loads_cleanly_and_offline(opened):
     assert page.title() == "Collision assessment: UR3 pick & place <sample>"  # escaped text reads as written
 
 
+@BROWSER
 def test_every_image_loads_at_its_size(opened):
     page, report, *_ = opened
     loaded = page.evaluate("Array.from(document.images, i => [i.complete, i.naturalWidth, i.naturalHeight])")
@@ -100,6 +107,7 @@ def test_every_image_loads_at_its_size(opened):
     assert all(w > 0 for _, w, _ in loaded)
 
 
+@BROWSER
 def test_tables_hold_one_row_per_region_and_case(opened):
     page, report, *_ = opened
     rows = page.evaluate("Array.from(document.querySelectorAll('table.data'), t => t.tBodies[0].rows.length)")
@@ -110,6 +118,7 @@ def test_tables_hold_one_row_per_region_and_case(opened):
     assert page.locator("script").count() == 0  # the hostile text stayed text
 
 
+@BROWSER
 def test_print_styles_apply(opened):
     """In print media: table headers repeat on every page, figures and rows do not split, the page break holds."""
     page, *_ = opened
@@ -125,6 +134,7 @@ def test_print_styles_apply(opened):
     assert styles == ["table-header-group", "avoid", "avoid", "page", "avoid"]
 
 
+@BROWSER
 def test_prints_on_a4(opened):
     """The page's own @page size (prefer_css_page_size) is A4, 210 x 297 mm = 595.28 x 841.89 pt, to Chromium's
     rounding of a page to whole CSS pixels (1/96 in = 0.75 pt). At least 2 pages (the second section starts a
@@ -141,6 +151,7 @@ def test_prints_on_a4(opened):
     assert 2 <= pages <= 5
 
 
+@BROWSER
 def test_screenshot_for_the_gallery(opened, tmp_path):
     page, *_ = opened
     png = shot.screenshot(page, tmp_path / "report.png")
