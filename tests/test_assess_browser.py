@@ -157,7 +157,7 @@ def test_the_speed_tables_give_the_decided_values(opened):
     lowered = {(r["segment"], r["case"]) for r in doc["refinements"] if r["now"] != r["was"]}
     assert {(seg["segment"], case) for seg, case, c in rows if c["decided_by"] != "search"} <= lowered
     for v in doc["recommended_run"].values():
-        assert ("in this re-run of recommended.toml the task stopped" in v["verdict"]) == bool(v["segments_not_run"])
+        assert ("in this re-run the task stopped" in v["verdict"]) == bool(v["segments_not_run"])
 
 
 def test_the_first_screen_shows_the_decision(opened):

@@ -331,7 +331,7 @@ def final_verdict(runs: dict[str, RunRecord], win: list[Window], generated: bool
         if safe and not any(p.episodes for p in r.parts):
             why = UNTOUCHED
         if unrun:
-            why += (f"; in this re-run of recommended.toml the task stopped at {r.t_interp_end_s:.3f} s of its time (a "
+            why += (f"; in this re-run the task stopped at {r.t_interp_end_s:.3f} s of its time (a "
                     f"reaction's stop that did not release), so segments {', '.join(map(str, unrun))} are not run in "
                     "this case")
         return FinalVerdict(safe, r.valid, r.within_limits, why, unrun)
