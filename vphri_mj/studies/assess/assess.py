@@ -40,7 +40,6 @@ re-run in every case. ``assess`` does all of it and returns a frozen assessment.
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -49,7 +48,6 @@ from typing import Any
 import numpy as np
 
 from ...core.errors import ConfigError
-from ...core.executor import open_executor
 from ...run.simulate import simulate
 from ...scenario.fields import CASES
 from .assessment import (
@@ -72,16 +70,15 @@ from .records import (
     RunRecord,
     captured_warnings,
     count_warnings,
-    evaluate,
     record_of,
     segment_outcome,
     touched,
     touched_count,
     windows,
 )
-from .resume import Kept, RunStore
 from .rounds import case_segment, decide
-from .scales import AtScales, base_scales, tcp_peaks_mm_s
+from .runner import Runner
+from .scales import base_scales, tcp_peaks_mm_s
 from .search import SearchResult, Status, check_bracket, highest_safe_over
 
 #: The bracket and tolerance of every segment's search [fraction of the rated joint limits] (docstring).
@@ -89,73 +86,6 @@ LO, HI, TOL = 0.05, 1.0, 0.05
 #: How many times the recommendation is re-searched where its re-run is not safe (``refine``): two rounds,
 #: since a round changes only the segments with contact, whose neighbours are then already at their final speed.
 REFINE_ROUNDS = 2
-
-
-class Runner:
-    """Runs scenarios on local worker processes (core.executor: the workers end with their parent, each keeps
-    its compiled loop and models between runs) or on a Dask scheduler, each distinct scenario once: two
-    searches that ask for the same scales share the run. Thread-safe: each search has a thread."""
-
-    def __init__(self, workers: int | None, scheduler: str | None, progress: Callable[[str], None] | None,
-                 store: RunStore | None = None):
-        self.executor = open_executor(workers, scheduler)
-        self.store = store  # the finished runs kept for a resume (resume.py), or None
-        # Fork the workers now, from the main thread, so they keep the parent-death signal (LocalExecutor.start:
-        # forked from a search thread, a worker died with it, a broken pool in ur5e-pick-place-B's refinement).
-        self.executor.start()
-        self.futures: dict[tuple, Any] = {}
-        self.items: dict[tuple, tuple] = {}
-        self.counted: set[tuple] = set()
-        self.lock = threading.Lock()
-        self.progress, self.count, self.at_scales = progress, 0, AtScales()  # at_scales: each run's scenario once
-
-    def submit(self, item):
-        return self.executor.submit(evaluate, item)
-
-    def _future(self, cfg, case: str, scales: tuple[float, ...], part: Part | None):
-        key = (case, scales, None if part is None else part.name, getattr(cfg.task, "program", None))
-        with self.lock:
-            fut = self.futures.get(key)
-            if fut is None:
-                name = f"{case}:" + ",".join(f"{s:.6g}" for s in scales) + ("" if part is None else f":{part.name}")
-                run = self.at_scales(cfg, case, scales, part)
-                fut = self.store.get(name, run) if self.store else None
-                self.futures[key] = fut = fut or self.submit((name, run))
-                self.items[key] = (name, run)
-        return key, fut
-
-    def prefetch(self, cfg, items) -> None:
-        """Submit the runs (case, scales, part) at once, so that the workers have them all (record collects)."""
-        for case, scales, part in items:
-            self._future(cfg, case, scales, part)
-
-    def record(self, cfg, case: str, scales: tuple[float, ...], part: Part | None = None) -> dict:
-        key, fut = self._future(cfg, case, scales, part)
-        rec = fut.result()
-        with self.lock:
-            if key not in self.counted:
-                self.counted.add(key)
-                self.count += 1
-                kept = isinstance(fut, Kept)
-                if self.store and not kept:
-                    self.store.put(*self.items[key], rec)
-                if self.progress:
-                    self.progress(f"run {self.count}: case {case}, scales {rec['key'].split(':')[1]}"
-                                  + ("" if part is None else f", {part.name}") + ": "
-                                  + ("valid" if rec["valid"] else "invalid") + (" (kept from before)" if kept else ""))
-        return rec
-
-    def tally(self) -> list[dict]:
-        """Per case and generated part: the valid and invalid runs made (each distinct run once)."""
-        out: dict[tuple, list[int]] = {}
-        for (case, _, part, _), fut in list(self.futures.items()):
-            if self.executor.finished(fut):
-                out.setdefault((case, part), [0, 0])[0 if fut.result()["valid"] else 1] += 1
-        return [{"case": c, "body_part": p, "valid": v, "invalid": i} for (c, p), (v, i) in out.items()]
-
-    def close(self, cancel: bool = False) -> None:
-        """Release the executor: at once, dropping the work not done (`cancel`), or once the work is done."""
-        self.executor.close(cancel=cancel)
 
 
 def run_record(runner: Runner, cfg, case: str, scales: tuple[float, ...], part: Part | None = None) -> RunRecord:
@@ -238,10 +168,16 @@ def search_segment(runner: Runner, cfg, case: str, i: int, lo: float, hi: float,
 def _searches(runner: Runner, cfg, jobs, lo, hi, tol, base=None, records=None, parts=None) -> list[Search]:
     """search_segment of every (case, segment) of `jobs`, each in its own thread feeding `runner`;
     `records`: {case: the generated parts' runs at `base`}."""
-    with ThreadPoolExecutor(max_workers=max(1, len(jobs))) as pool:
+    pool = ThreadPoolExecutor(max_workers=max(1, len(jobs)))
+    try:
         futs = [pool.submit(search_segment, runner, cfg, c, i, lo, hi, tol, base,
                             None if records is None else records[c], parts) for c, i in jobs]
         return [f.result() for f in futs]
+    except BaseException:  # Ctrl-C or a search's error: the runs not done dropped first, so that each search
+        runner.close(cancel=True)  # ends at its next run, not the pool's wait for every search to finish
+        raise
+    finally:
+        pool.shutdown(wait=True)
 
 
 def refine(runner: Runner, cfg, case: str, segments: list[int], recommended, *, lo: float, hi: float, tol: float,
