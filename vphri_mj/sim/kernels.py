@@ -103,12 +103,11 @@ def trajectory(t, rate, t_final, q0, delta, c, c1, c2, q, qd, qdd):
 
 @jit
 def segment(t, starts):
-    """The segment a piecewise trajectory is in at time t: the last one that has started (0 before the first)."""
-    i = 0
-    for j in range(1, starts.shape[0]):
-        if starts[j] <= t:
-            i = j
-    return i
+    """The segment a piecewise trajectory is in at time t: the last one that has started (0 before the first).
+    A binary search over the starts (non-decreasing: segments follow each other), where a scan over all of them
+    cost a program's run (one piece per millisecond: 46 000 for a 46 s program) that many comparisons a step."""
+    i = np.searchsorted(starts, t, side="right") - 1
+    return i if i > 0 else 0
 
 
 @jit

@@ -188,13 +188,17 @@ def planned(path, r, home, dt: float, scales=None) -> Trajectory:
 
 
 def outline(path, r, home, dt: float, scales=None) -> Outline:
-    """``planned``'s Outline (run time, windows, last sample): kept for every plan this process made, so asking
-    again never plans again; the first time, ``planned``."""
+    """``planned``'s Outline (run time, windows, last sample, TCP peaks): kept for every plan this process made, so
+    asking again never plans again; the first time, ``planned`` (which keeps it)."""
+    key = _key(path, r, home, dt, scales)
     with _OUTLINES_LOCK:
-        found = _OUTLINES.get(_key(path, r, home, dt, scales))
-    if found is not None:
-        return found
-    return outline_of(planned(path, r, home, dt, scales))
+        found = _OUTLINES.get(key)
+    if found is None:
+        traj = planned(path, r, home, dt, scales)
+        with _OUTLINES_LOCK:
+            found = _OUTLINES.get(key)
+        found = found or outline_of(traj)  # the samples' cache had it, the outlines not (emptied): made again
+    return found
 
 
 def _key(path, r, home, dt: float, scales) -> tuple:
