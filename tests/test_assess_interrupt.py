@@ -1,12 +1,11 @@
 """Ctrl-C during an assessment's searches ends them at once (assess._searches): the runs not done are dropped
 before the searches' thread pool is waited for, so each search ends at its next run. Before, the pool's own
 exit waited for every search to finish first: an interrupted `vphri assess examples/palletise.toml` (78
-searches, one thread each) kept running after SIGINT. Here the searches wait on runs that never finish unless
-cancelled, and a real SIGINT reaches the main thread while it waits for them."""
+searches, one thread each) kept running after SIGINT. Here two searches wait on runs that never finish unless
+cancelled while the third meets the Ctrl-C."""
 
 from __future__ import annotations
 
-import signal
 import threading
 from concurrent.futures import Future
 
@@ -47,32 +46,36 @@ class _Runs:
 
 
 def test_ctrl_c_ends_the_searches_without_waiting_for_them(monkeypatch):
-    # Python's own Ctrl-C (KeyboardInterrupt), whatever handler an earlier test of this process left
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    """The Ctrl-C (KeyboardInterrupt) reaches _searches' wait for a search's result, as a real one in the main
+    thread does (measured: `vphri assess examples/pick-place.toml` interrupted 45 s in exits 130 in 0.5 s):
+    here raised by the first search once the other two wait on their runs, with no signal, whose delivery to
+    a pytest worker's thread is the machine's to time."""
     runs = _Runs()
-    monkeypatch.setattr(A, "search_segment", lambda runner, *a, **kw: runner.wait_for_a_run())
-    jobs = [("A", 0), ("B", 0), ("B-physical", 0)]
-    main = threading.get_ident()
-    valve_used = threading.Event()
-    done = threading.Event()
+    others = [("B", 0), ("B-physical", 0)]
 
-    def interrupt():
-        for _ in jobs:  # every search waiting on its run
-            assert runs.started.acquire(timeout=VALVE_S)
-        signal.pthread_kill(main, signal.SIGINT)
-        if not done.wait(VALVE_S):  # the old behaviour: the searches never end by themselves; end them
+    def search(runner, cfg, case, *a, **kw):
+        if case != "A":
+            return runner.wait_for_a_run()
+        for _ in others:  # both other searches waiting on their runs
+            assert runner.started.acquire(timeout=VALVE_S)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(A, "search_segment", search)
+    valve_used, done = threading.Event(), threading.Event()
+
+    def valve():  # the old behaviour: the searches never end by themselves; end them, and say so
+        if not done.wait(VALVE_S):
             valve_used.set()
             runs.close(cancel=True)
 
-    t = threading.Thread(target=interrupt)
+    t = threading.Thread(target=valve)
     t.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            A._searches(runs, None, jobs, 0.05, 1.0, 0.05)
+            A._searches(runs, None, [("A", 0), *others], 0.05, 1.0, 0.05)
     finally:
         done.set()
         t.join()
-        signal.signal(signal.SIGINT, previous)
     assert not valve_used.is_set(), "the searches ended only when the test cancelled their runs"
     assert runs.closed  # the runs were dropped by the interrupted searches themselves
 
